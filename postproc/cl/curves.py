@@ -34,7 +34,7 @@ def _arc_start(m: Modal, rec: Record, out: Sink) -> None:
     cutting_feed(m, out, rec.line)
 
 
-#: Direction words of CIRCLE: the arc runs counter-clockwise about its axis unless CLW says otherwise.
+#: Direction words of CIRCLE, about the axis as written (the default depends on the dialect).
 _CCW_WORDS = frozenset({"CCLW", "COUNTERCLOCKWISE", "CCW"})
 _CW_WORDS = frozenset({"CLW", "CLOCKWISE", "CW"})
 #: Most turns a helical CIRCLE/...,TIMES,n may make (a guard against absurd input).
@@ -48,15 +48,20 @@ def r_circle(m: Modal, rec: Record, out: Sink) -> Modal:
       distance from the axis;
     * 7 values, the radius; 8 to 11 (NX): the radius and the record's chord tolerance (NX's
       further values describe the cutter and are not needed);
-    * direction words ``CLW`` / ``CCLW`` / ``COUNTERCLOCKWISE`` (the default is counter-clockwise
-      about the axis, right-hand rule);
-    * NX's trailing ``TIMES,n``: a helix of n turns in all, partial turn included (NX Open's
-      ``UF_PATH_helical_motion_t.times``), from the current point to the next GOTO; the centre
-      lies in the end point's plane and the height changes linearly with the angle.
+    * the direction: counter-clockwise about the axis (right-hand rule) in APT, clockwise about
+      it in an NX CLSF (NX writes the axis the other way round, see :mod:`postproc.cl.prescan`);
+      the words ``CLW`` / ``CLOCKWISE`` and ``CCLW`` / ``COUNTERCLOCKWISE`` say it about the axis
+      as written, in both;
+    * NX's trailing ``TIMES,n``: a helix from the current point to the next GOTO that makes n
+      turns counting its partial turn as one (NX Open's ``UF_PATH_helical_motion_t.times``, the
+      "Number of Turns including partial turn"): n − 1 full turns and the angle from the start to
+      the end point (n full turns when the end is at the start's angle); the centre lies in the
+      end point's plane and the height changes linearly with the angle
+      (:func:`~postproc.cl.geometry.arc_points`).
     """
     no_empty(out, rec)
     vals: list[float] = []
-    clockwise = False
+    clockwise = out.ctx.dialect == "nx"
     turns: float | None = None
     params = list(rec.params)
     k = 0
@@ -101,8 +106,7 @@ def r_circle(m: Modal, rec: Record, out: Sink) -> Modal:
         radius = vals[6] * s
     if clockwise:
         normal = (-normal[0], -normal[1], -normal[2])
-    sweep = 2 * math.pi * turns if turns is not None else None
-    return m.updated(arc=PendingArc("CIRCLE", rec.line, centre, normal, radius, tol, sweep))
+    return m.updated(arc=PendingArc("CIRCLE", rec.line, centre, normal, radius, tol, None, turns))
 
 
 def _distance_from_axis(p: Vec3, c: Vec3, n: Vec3) -> float:
@@ -147,6 +151,7 @@ def finish_arc(m: Modal, out: Sink, end: Vec3, axis: Vec3, line: int) -> Modal:
             arc.radius,
             arc.tol,
             arc.sweep,
+            arc.turns,
         )
         axes = geometry.interpolate_axes(np.array(m.axis), np.array(axis), pts.shape[0])
     except ValueError as err:
@@ -161,7 +166,9 @@ def finish_arc(m: Modal, out: Sink, end: Vec3, axis: Vec3, line: int) -> Modal:
     out.expand(pts.shape[0], arc.line, MAX_EXPANDED)
     m = ensure_op(m, out, int(lines[0]))
     out.append_block(pts, axes, lines, ARC, feed, m.op)
-    return after_block(m.updated(arc=None, axis=axis, pos=end), out, int(lines[0]))
+    # a point line after this GOTO (Creo's multi-point GOTO) goes on along the same circle
+    last = replace(arc, turns=None, sweep=None)
+    return after_block(m.updated(arc=None, last_arc=last, axis=axis, pos=end), out, int(lines[0]))
 
 
 def after_block(m: Modal, out: Sink, line: int) -> Modal:
