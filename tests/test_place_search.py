@@ -136,6 +136,36 @@ def test_a_path_out_of_reach_of_the_cell_is_placed_and_its_refusal_says_where_it
     assert res.chosen.feasible and not res.input.feasible
 
 
+def test_the_moves_from_and_to_home_are_measured_as_the_motion_checker_measures_them(toolpath, cell) -> None:  # type: ignore[no-untyped-def]
+    from postproc.motion.check import check
+    from postproc.place import ends
+
+    plan = optimise(toolpath, cell)
+    result = check(plan)
+    mv = result.moves
+    steps = zip(mv.transition.tolist(), mv.step.tolist(), strict=True)
+    kinds = [plan.transitions[t].moves[k].kind if t >= 0 else "" for t, k in steps]
+    home = np.array([kind == "home" for kind in kinds])
+    assert home.sum() == 2  # to the first cut and back
+    theirs = float(np.min(result.clearance[home]))
+    setup = evaluate.prepare(toolpath, cell)
+    assert setup.ends is not None
+    ours = ends.clearance(cell, setup.ends, cell.base_T_wobj, plan.q[0], plan.q[-1])
+    # the same moves from the same poses, sampled ten times more sparsely (10 mm of the farthest point)
+    assert theirs - 0.002 <= ours <= theirs + 0.011
+
+
+def test_a_placement_whose_move_home_enters_the_keep_out_is_infeasible(toolpath, cell) -> None:  # type: ignore[no-untyped-def]
+    from postproc.errors import UnsafeMotionError
+
+    setup = evaluate.prepare(toolpath, cell)
+    e = evaluate.evaluate(setup, [np.r_[1.114, -0.217, 0.3, 1.435, 0.0, 0.0]], "t")[0]
+    assert not e.feasible and e.ends_mm > 0 and "home enters the keep-out" in e.why
+    # the motion checker refuses the full program there for the same move
+    with pytest.raises(UnsafeMotionError, match=r"home before the end \(line 360\): the joint move enters"):
+        optimise(toolpath, dataclasses.replace(cell, base_T_wobj=e.T))
+
+
 def test_base_frame_obstacles_constrain_the_placement(toolpath, cell) -> None:  # type: ignore[no-untyped-def]
     # a block in the base frame over the right half of the table (y < -0.1 m), 1.2 m high
     wall = Obstacle(

@@ -38,7 +38,7 @@ from postproc.motion import sample as S
 from postproc.motion.timing import lin_duration
 from postproc.optimise.plan import Plan
 from postproc.robot import kinematics
-from postproc.robot.model import Cell
+from postproc.robot.model import Cell, Robot
 
 F64 = NDArray[np.float64]
 I64 = NDArray[np.int64]
@@ -291,7 +291,12 @@ def moves(plan: Plan) -> MoveTable:
 def reach_bound(plan: Plan, body: F64) -> F64:
     """``(6,)`` m: per axis a bound of the distance of any checked point from that axis (the links
     beyond it, end to end, plus the farthest body point from the flange), for the PTP sampling."""
-    p = plan.cell.robot.opw
+    return reach_bound_of(plan.cell.robot, body)
+
+
+def reach_bound_of(robot: Robot, body: F64) -> F64:
+    """``reach_bound`` of ``robot`` with the tool ``body (K, 3)`` m in the flange frame."""
+    p = robot.opw
     tool = float(np.max(np.linalg.norm(body, axis=1)))
     wrist = p.c4 + tool
     forearm = p.c3 + abs(p.a2) + wrist
@@ -448,13 +453,20 @@ def check(
 
 
 def _clearance(plan: Plan, ko: K.KeepOut, q: F64, body: F64, radii: F64, wTb: F64) -> tuple[F64, F64]:
-    """``(S,)`` the smallest clearance of the body points at the axis values ``q (S, 6)``, and the
+    return body_clearance(plan.cell.robot, ko, q, body, radii, wTb)
+
+
+def body_clearance(
+    robot: Robot, ko: K.KeepOut, q: F64, body: F64, radii: F64, wTb: F64
+) -> tuple[F64, F64]:
+    """``(S,)`` the smallest clearance of the body points ``body (K, 3)`` (flange frame, radii
+    ``(K,)``) from ``ko`` at the axis values ``q (S, 6)``, with ``wTb`` = wobj_T_base, and the
     tool tips ``(S, 3)`` in the base frame."""
     out = np.empty(q.shape[0])
     tips = np.empty((q.shape[0], 3))
     chunk = max(1, 400_000 // max(1, body.shape[0]))
     for lo in range(0, q.shape[0], chunk):
-        F = kinematics.fk(plan.cell.robot, q[lo : lo + chunk])  # (s, 4, 4) base_T_flange
+        F = kinematics.fk(robot, q[lo : lo + chunk])  # (s, 4, 4) base_T_flange
         tips[lo : lo + chunk] = F[:, :3, :3] @ body[0] + F[:, :3, 3]
         W = wTb @ F  # wobj_T_flange
         pts = np.matmul(W[:, :3, :3], body.T).transpose(0, 2, 1) + W[:, None, :3, 3]  # (s, K, 3)

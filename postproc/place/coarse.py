@@ -19,6 +19,8 @@ What it uses (one implementation of each piece of maths, never a copy):
   programme per segment and branch; the branch policy is the optimiser's (one branch for the path
   unless ``allow_branch_change``, then the best per segment).
 * ``kernel.first_failing_joint``, ``plan.Reason`` and ``REASONS``: which joint binds, the reasons' names.
+* ``transitions.retract_lengths``: how far up the tool axis the program retracts to clear the
+  keep-out volume (for the moves from and to home, ``place.ends``).
 """
 
 from __future__ import annotations
@@ -31,10 +33,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from postproc.cl.toolpath import ToolPath
+from postproc.motion.keepout import KeepOut
 from postproc.optimise import dp, kernel
 from postproc.optimise.choose import PENALTY
 from postproc.optimise.plan import REASONS, Reason
 from postproc.optimise.search import THREADS, _Optimiser, gamma_grid
+from postproc.optimise.transitions import retract_lengths as _retract_lengths
 from postproc.place.subsample import Subsample, summed_steps
 from postproc.robot.model import Cell
 
@@ -45,6 +49,15 @@ F32 = NDArray[np.float32]
 KAPPA_SCALE = 0.2
 #: Widest Δγ band of the coarse programme: ``dp`` packs 2D + 1 transitions into 64 bits.
 BAND_MAX = 31
+
+
+def retract_lengths(
+    toolpath: ToolPath, keepout: KeepOut, clearance: float, longest: float, points: NDArray[np.int64]
+) -> F64:
+    """``(N,)`` m: the optimiser's retract lengths at ``points`` (NaN elsewhere): how far up the
+    tool axis the tip is ``clearance`` outside ``keepout`` (0: clear already; NaN: not within
+    ``longest``)."""
+    return np.asarray(_retract_lengths(toolpath, keepout, clearance, longest, points), dtype=float)
 
 
 def threads() -> int:

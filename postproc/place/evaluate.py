@@ -12,12 +12,16 @@ then scores placements (vectors of ``space.VARIABLES``), in order:
 3. with obstacles: the poses of that programme's plan checked against every obstacle at the
    placement (``collide.check``); colliding candidates (the pose's γ ± one grid step on its branch
    and its wrist twin) are removed and the programme solved again, up to ``COLLISION_ROUNDS``
-   times.
+   times;
+4. with a home position in the cell: the joint moves from home to the first cut and from the last
+   cut home, on the coarse plan's poses there, must keep the tool out of the path's keep-out
+   volume (``ends``), or the motion checker would refuse the program.
 
 The score is one number to minimise, ``loss``: −objective for a feasible placement (``maxmin``:
 κ_min + ``TIE`` · κ_mean; ``sum``: the weighted κ mean), and above ``INFEASIBLE`` for an
 infeasible one, growing with how far it is from feasible (beyond reach, inside the keep-out,
-share of points without a usable pose, share of colliding poses), so that the local search is led
+share of points without a usable pose, share of colliding poses, how deep the moves from and to
+home enter the keep-out), so that the local search is led
 towards feasibility where no candidate is feasible yet.
 """
 
@@ -30,7 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from postproc.cl.toolpath import ToolPath
-from postproc.place import coarse, collide, space, subsample
+from postproc.place import coarse, collide, ends, space, subsample
 from postproc.place.figures import joint_margins
 from postproc.robot import reach
 from postproc.robot.model import Cell
@@ -61,6 +65,7 @@ class Setup:
     corners: F64  # (K, 3) the part obstacles' hull points in the part frame
     input_v: F64  # (6,) the cell's own placement in the search's variables
     input_in_bounds: bool
+    ends: ends.Ends | None = None  # the moves from and to home (None: no home in the cell)
 
 
 @dataclass(frozen=True)
@@ -72,7 +77,8 @@ class Evaluation:
     ``keepout_mm`` how deep the path or the part reaches into the keep-out (0: clear),
     ``bad_points`` subsample points without a usable pose, ``reasons`` their reasons,
     ``collisions`` colliding poses left and ``hits`` which parts and obstacles, ``joints`` the
-    joints that bind (candidates beyond each joint's limit)."""
+    joints that bind (candidates beyond each joint's limit), ``ends_mm`` how deep the joint moves
+    from and to home enter the keep-out volume (0: clear)."""
 
     v: F64
     T: F64
@@ -90,6 +96,7 @@ class Evaluation:
     collisions: int
     hits: dict[str, int]
     joints: dict[str, int]
+    ends_mm: float = 0.0
 
     @property
     def why(self) -> str:
@@ -106,6 +113,8 @@ class Evaluation:
         if self.collisions:
             first = next(iter(self.hits), "")
             return f"{self.collisions} poses collide ({first})"
+        if self.ends_mm > 0:
+            return f"the joint move from or to home enters the keep-out by {self.ends_mm:.0f} mm"
         return "infeasible"
 
 
@@ -165,6 +174,8 @@ def prepare(
     if bounds.table_height is not None:
         v_in_b[2] = bounds.table_height
     inside = bool(np.all((v_in >= bounds.lo - 1e-9) & (v_in <= bounds.hi + 1e-9)))
+    n = len(toolpath)
+    at_ends = n > 0 and int(sub.index[0]) == 0 and int(sub.index[-1]) == n - 1
     return Setup(
         toolpath=toolpath,
         cell=cell,
@@ -179,6 +190,7 @@ def prepare(
         corners=corners,
         input_v=v_in,
         input_in_bounds=inside,
+        ends=ends.prepare(toolpath, cell) if at_ends else None,
     )
 
 
@@ -238,6 +250,17 @@ def _collision_rounds(
     return choice, int(np.count_nonzero(hits.collides)), hits.counts(pc)
 
 
+def _ends_entry(setup: Setup, T: F64, cand: coarse.Candidates, choice: coarse.Choice) -> float:
+    """m: how deep the joint moves from and to home enter the keep-out at ``T`` on the poses of
+    ``choice`` at the path's ends (0: clear, or no home in the cell)."""
+    if setup.ends is None:
+        return 0.0
+    q = coarse.joints_along(cand, choice)  # (S, 6)
+    if not (np.all(np.isfinite(q[0])) and np.all(np.isfinite(q[-1]))):
+        return 0.0
+    return max(0.0, -ends.clearance(setup.cell, setup.ends, T, q[0], q[-1]))
+
+
 def evaluate(
     setup: Setup, vs: Sequence[F64], stage: str, poses: Sequence[F64] | None = None
 ) -> list[Evaluation]:
@@ -283,6 +306,28 @@ def evaluate(
         for i, cand, masks, first in zip(part, cands, all_masks, choices, strict=True):
             choice, n_col, hits = _collision_rounds(setup, Ts[i], cand, masks, first)
             beyond = float(np.max(reach.beyond_reach(robot, ft, cand.p))) * 1e3
+            entry = _ends_entry(setup, Ts[i], cand, choice) if choice.feasible and n_col == 0 else 0.0
+            if entry > 0:
+                out[i] = Evaluation(
+                    np.asarray(vs[i], float),
+                    Ts[i],
+                    stage,
+                    False,
+                    INFEASIBLE + min(entry, 1.0),
+                    nan,
+                    nan,
+                    nan,
+                    "",
+                    beyond,
+                    0.0,
+                    0,
+                    {},
+                    0,
+                    {},
+                    {},
+                    entry * 1e3,
+                )
+                continue
             if choice.feasible and n_col == 0:
                 km, kmean = choice.kappa_min, choice.kappa_mean
                 obj = km + TIE * kmean if setup.objective == "maxmin" else kmean

@@ -206,12 +206,21 @@ def in_front(setup: Setup, evals: list[Evaluation]) -> tuple[list[Evaluation], l
 
 def front_stage(setup: Setup, stages: tuple[Stage, ...], n: int) -> tuple[list[Evaluation], Stage]:
     """The best ``n`` distinct feasible placements of ``stages``, turned to the front where that
-    changes nothing (``in_front``), and the stage of those evaluations."""
+    changes nothing (``in_front``), and the stage of those evaluations. Without any: those whose
+    only fault is the coarse estimate of the moves from and to home (``_ends_only``), for the full
+    runs to decide."""
     t0 = time.perf_counter()
     feasible = [e for s in stages for e in s.evaluations if e.feasible]
+    if not feasible:  # the home-move estimate may be wrong where the full plan ends on another γ
+        feasible = [e for s in stages for e in s.evaluations if _ends_only(e)]
     pool, turned = in_front(setup, distinct(feasible, 3 * n))
     stage = Stage("front", tuple(turned), time.perf_counter() - t0, {"symmetric": symmetric(setup)})
     return distinct(pool, n), stage
+
+
+def _ends_only(e: Evaluation) -> bool:
+    """Whether ``e``'s only fault is the coarse estimate of the joint moves from and to home."""
+    return not e.feasible and e.ends_mm > 0
 
 
 def final_stage(
@@ -259,7 +268,9 @@ def place(
     local = local_stage(setup, design, settings)
     seconds["local"] = local.seconds
     stages: tuple[Stage, ...] = (design, local)
-    if not any(s.feasible for s in stages) and not (input_eval.feasible and setup.input_in_bounds):
+    near = any(_ends_only(e) for s in stages for e in s.evaluations)
+    own = input_eval.feasible and setup.input_in_bounds
+    if not any(s.feasible for s in stages) and not near and not own:
         refuse(setup, [e for s in stages for e in s.evaluations], input_eval)
     if setup.input_in_bounds and input_eval.feasible:
         stages = (dataclasses.replace(design, evaluations=(input_eval, *design.evaluations)), local)
