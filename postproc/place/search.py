@@ -32,7 +32,7 @@ from postproc.place.evaluate import Evaluation, Setup
 from postproc.place.figures import PlanFigures, plan_figures
 from postproc.place.local import local_stage
 from postproc.place.refusal import refuse
-from postproc.place.stage import Settings, Stage, distinct, same
+from postproc.place.stage import Settings, Stage, distinct, near, same
 from postproc.place.written import Written, written
 from postproc.robot import reach
 from postproc.robot.model import Cell
@@ -205,8 +205,8 @@ def in_front(setup: Setup, evals: list[Evaluation]) -> tuple[list[Evaluation], l
 
 
 def front_stage(setup: Setup, stages: tuple[Stage, ...], n: int) -> tuple[list[Evaluation], Stage]:
-    """The best ``n`` distinct feasible placements of ``stages``, turned to the front where that
-    changes nothing (``in_front``), and the stage of those evaluations. Without any: those whose
+    """The best ``3 n`` distinct feasible placements of ``stages``, turned to the front where that
+    changes nothing (``in_front``), best first, and the stage of those evaluations. Without any: those whose
     only fault is the coarse estimate of the moves from and to home (``_ends_only``), for the full
     runs to decide."""
     t0 = time.perf_counter()
@@ -215,7 +215,7 @@ def front_stage(setup: Setup, stages: tuple[Stage, ...], n: int) -> tuple[list[E
         feasible = [e for s in stages for e in s.evaluations if _ends_only(e)]
     pool, turned = in_front(setup, distinct(feasible, 3 * n))
     stage = Stage("front", tuple(turned), time.perf_counter() - t0, {"symmetric": symmetric(setup)})
-    return distinct(pool, n), stage
+    return distinct(pool, 3 * n), stage
 
 
 def _ends_only(e: Evaluation) -> bool:
@@ -226,10 +226,16 @@ def _ends_only(e: Evaluation) -> bool:
 def final_stage(
     setup: Setup, pool: list[Evaluation], settings: Settings, optimise: Optimise, use_quaternion: bool
 ) -> tuple[FullRun | None, tuple[FullRun, ...]]:
-    """Full runs on the best distinct feasible candidates ``pool``, best first, until one is
-    feasible (at most ``settings.tries``): ``(the chosen run or None, every run)``."""
+    """Full runs on the candidates ``pool`` (best first) until one is feasible, at most
+    ``settings.tries``: ``(the chosen run or None, every run)``. After a run fails, candidates
+    ``near`` it are passed over (what refuses a full run there, a joint move through the keep-out
+    or a rapid beyond the axis speeds, mostly refuses it a few centimetres away too)."""
     runs: list[FullRun] = []
-    for cand in pool[: settings.tries]:
+    for cand in pool:
+        if len(runs) == settings.tries:
+            break
+        if any(near(cand.v, r.candidate.v) for r in runs):
+            continue
         run = full_run(setup, cand, optimise, use_quaternion)
         runs.append(run)
         if run.feasible:

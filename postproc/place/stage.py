@@ -15,6 +15,9 @@ F64 = NDArray[np.float64]
 #: Two placements are the same candidate when closer than this (m, rad).
 SAME_POSITION = 0.05
 SAME_ANGLE = np.deg2rad(5.0)
+#: After a failed full run, the next one is tried at least this far away (m, rad; ``near``).
+AWAY_POSITION = 0.2
+AWAY_ANGLE = np.deg2rad(20.0)
 LOCAL_METHODS = ("pattern", "nelder-mead")
 
 
@@ -64,10 +67,20 @@ class Stage:
         return sum(e.feasible for e in self.evaluations)
 
 
-def same(a: F64, b: F64) -> bool:
+def _within(a: F64, b: F64, position: float, angle: float) -> bool:
     d = np.abs(a - b)
     d[3] = abs((a[3] - b[3] + np.pi) % (2 * np.pi) - np.pi)
-    return bool(np.all(d[:3] < SAME_POSITION) and np.all(d[3:] < SAME_ANGLE))
+    return bool(np.all(d[:3] < position) and np.all(d[3:] < angle))
+
+
+def same(a: F64, b: F64) -> bool:
+    """Whether the placements ``a, b (6,)`` are the same candidate (``SAME_*``)."""
+    return _within(a, b, SAME_POSITION, SAME_ANGLE)
+
+
+def near(a: F64, b: F64) -> bool:
+    """Whether ``a`` lies within ``AWAY_*`` of ``b`` (``(6,)`` each)."""
+    return _within(a, b, AWAY_POSITION, AWAY_ANGLE)
 
 
 def distinct(evals: list[Evaluation], n: int) -> list[Evaluation]:
