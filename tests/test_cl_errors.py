@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from cl_readers import refuse_error
 
 from postproc.cl.reader import read_toolpath
 from postproc.cli import main
@@ -12,14 +13,8 @@ HEAD = "FEDRAT/MMPM,600\nGOTO/0,0,0\n"
 
 
 def refuse(text: str, exc: type[PostprocError] = ClsfError) -> PostprocError:
-    """Both paths refuse ``text`` with the same message."""
-    errors = []
-    for fast in (True, False):
-        with pytest.raises(exc) as info:
-            read_toolpath(text, name="part.cls", fast=fast)
-        errors.append(info.value)
-    assert str(errors[0]) == str(errors[1])
-    return errors[0]
+    """Both paths refuse ``text`` with the same message, a ``ClsfError`` unless told otherwise."""
+    return refuse_error(text, exc)
 
 
 def head(err: PostprocError) -> str:

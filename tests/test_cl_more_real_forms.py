@@ -13,37 +13,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cl_readers import both, case, refuse
 
 from postproc.cl import fastpath, lexer
-from postproc.cl.reader import read_toolpath
 from postproc.cl.toolpath import ARC, ToolPath
-from postproc.errors import PostprocError
 
 CASES = Path(__file__).parent / "cases"
 INCH = 25.4
-
-
-def both(text: str) -> ToolPath:
-    """The ToolPath of ``text`` on both paths (they must agree)."""
-    a, b = read_toolpath(text, fast=True), read_toolpath(text, fast=False)
-    assert np.array_equal(a.xyz, b.xyz) and np.array_equal(a.feed, b.feed, equal_nan=True)
-    assert a.events == b.events and a.warnings == b.warnings
-    return a
-
-
-def case(name: str) -> ToolPath:
-    return both((CASES / f"{name}.cls").read_bytes().decode())
-
-
-def refuse(text: str) -> str:
-    """The error both paths give (message, source line and caret)."""
-    messages = []
-    for fast in (True, False):
-        with pytest.raises(PostprocError) as info:
-            read_toolpath(text, name="part.cls", fast=fast)
-        messages.append(str(info.value))
-    assert messages[0] == messages[1]
-    return messages[0]
 
 
 # ------------------------------------------------------------------- NX Information-window listing

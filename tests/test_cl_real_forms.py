@@ -12,38 +12,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cl_readers import both, case
+from cl_readers import refusal_line as refuse_line
 
 from postproc.cl import grammar, lexer, words
-from postproc.cl.reader import read_toolpath
 from postproc.cl.toolpath import ARC, CYCLE, NURBS, RAPID, STOP_BOTTOM, STOP_NONE, STOP_REVERSAL, ToolPath
-from postproc.errors import PostprocError
 from postproc.resources import grammar_path
 
 CASES = Path(__file__).parent / "cases"
 HEAD = "FEDRAT/MMPM,600\nGOTO/0,0,0\n"
-
-
-def both(text: str) -> ToolPath:
-    """The ToolPath of ``text`` on both paths (they must agree)."""
-    a, b = read_toolpath(text, fast=True), read_toolpath(text, fast=False)
-    assert np.array_equal(a.xyz, b.xyz) and np.array_equal(a.stop, b.stop) and a.events == b.events
-    assert a.warnings == b.warnings
-    return a
-
-
-def case(name: str) -> ToolPath:
-    return both((CASES / f"{name}.cls").read_bytes().decode())
-
-
-def refuse(text: str) -> str:
-    """The first line of the error both paths give."""
-    messages = []
-    for fast in (True, False):
-        with pytest.raises(PostprocError) as info:
-            read_toolpath(text, name="part.cls", fast=fast)
-        messages.append(str(info.value))
-    assert messages[0] == messages[1]
-    return messages[0].splitlines()[0]
 
 
 # ------------------------------------------------------------------------------- free format
@@ -99,9 +76,9 @@ def test_continuations_inside_numbers_words_comments_and_free_text() -> None:
 
 
 def test_an_error_in_a_continuation_line_points_at_that_line() -> None:
-    head = refuse(HEAD + "GOTO/1,2,$\n  3,BAD\n")
+    head = refuse_line(HEAD + "GOTO/1,2,$\n  3,BAD\n")
     assert head == "part.cls:4:5: GOTO takes numbers only, found 'BAD'"
-    head = refuse(HEAD + "GOTO/1,2,$\n  3;4\n")
+    head = refuse_line(HEAD + "GOTO/1,2,$\n  3;4\n")
     assert head.startswith("part.cls:4:4: expected ")
 
 
@@ -159,14 +136,18 @@ def test_circle_forms_six_values_directions_and_nx_helix() -> None:
 
 
 def test_helix_turns_must_be_bounded() -> None:
-    head = refuse(HEAD.replace("0,0,0", "10,0,5") + "CIRCLE/0,0,0,0,0,1,10,TIMES,1E9\nGOTO/10,0,0\n")
+    head = refuse_line(HEAD.replace("0,0,0", "10,0,5") + "CIRCLE/0,0,0,0,0,1,10,TIMES,1E9\nGOTO/10,0,0\n")
     assert "CIRCLE TIMES 1e+09: the number of turns must be in (0, 1000]" in head
-    head = refuse(HEAD.replace("0,0,0", "10,0,5") + "CIRCLE/0,0,0,0,0,1,10,0.000001,TIMES,900\nGOTO/10,0,0\n")
+    head = refuse_line(
+        HEAD.replace("0,0,0", "10,0,5") + "CIRCLE/0,0,0,0,0,1,10,0.000001,TIMES,900\nGOTO/10,0,0\n"
+    )
     assert "arc would need" in head
 
 
 def test_a_circle_word_that_is_not_a_direction_is_refused() -> None:
-    assert "CIRCLE word 'LEFT' not understood" in refuse(HEAD + "CIRCLE/0,0,0,0,0,1,1,LEFT\nGOTO/1,0,0\n")
+    assert "CIRCLE word 'LEFT' not understood" in refuse_line(
+        HEAD + "CIRCLE/0,0,0,0,0,1,1,LEFT\nGOTO/1,0,0\n"
+    )
 
 
 # ------------------------------------------------------------------------------------- NURBS
@@ -194,7 +175,7 @@ def test_nurbs_size_is_bounded() -> None:
     from postproc.cl import curves
 
     text = HEAD + "NURBS/\nKNOT/" + ",".join(["1"] * (curves.MAX_CONTROL + 1)) + "\n"
-    assert "has more than 10000 knot values" in refuse(text)
+    assert "has more than 10000 knot values" in refuse_line(text)
 
 
 # ------------------------------------------------------------------------------------ cycles
@@ -268,7 +249,7 @@ def test_cycles_a_robot_cannot_do_or_that_are_absurd_are_refused_with_the_reason
     if message is None:  # TLANGL without DIAMETER does nothing (the depth is given)
         both(HEAD + record + "\nGOTO/1,0,0\n")
         return
-    assert message in refuse(HEAD + record + "\nGOTO/1,0,0\n")
+    assert message in refuse_line(HEAD + record + "\nGOTO/1,0,0\n")
 
 
 # ------------------------------------------------------------------------------- subroutines
@@ -299,7 +280,7 @@ def test_subroutines_with_trans_and_loops_are_expanded() -> None:
     ],
 )
 def test_flow_and_indexing_records_that_cannot_be_expanded_are_refused(text: str, message: str) -> None:
-    assert message in refuse(HEAD + text)
+    assert message in refuse_line(HEAD + text)
 
 
 def test_loop_replay_is_bounded_before_it_runs(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -307,20 +288,20 @@ def test_loop_replay_is_bounded_before_it_runs(monkeypatch: pytest.MonkeyPatch) 
 
     monkeypatch.setattr(flow, "MAX_REPLAY", 100)
     text = HEAD + "LOOP/START,60\n" + "GOTO/1,0,0\nGOTO/2,0,0\n" + "LOOP/END\n"
-    assert "LOOP repetitions would replay more than 100 records" in refuse(text)
+    assert "LOOP repetitions would replay more than 100 records" in refuse_line(text)
 
 
 # -------------------------------------------------------------------------------- turning
 @pytest.mark.parametrize("record", ["TOOLNO/1,TURN", "TLDATA/TURN,0.8,55,80", "MODE/TURN"])
 def test_turning_files_are_refused_in_one_line(record: str) -> None:
-    assert "turning operations are not robot milling" in refuse(record + "\n" + HEAD)
+    assert "turning operations are not robot milling" in refuse_line(record + "\n" + HEAD)
 
 
 # ----------------------------------------------------------------------------- SPINDL words
 def test_a_spindl_word_that_is_no_speed_warns_and_leaves_the_speed_unknown() -> None:
     tp = both("SPINDL/900CCLW\n" + HEAD)
     assert "SPINDL word '900CCLW' is not a speed, a direction or a mode" in tp.warnings[0]
-    err = refuse("SPINDL/900CCLW\nFEDRAT/MMPR,0.1\nGOTO/1,0,0\n")
+    err = refuse_line("SPINDL/900CCLW\nFEDRAT/MMPR,0.1\nGOTO/1,0,0\n")
     assert "needs a spindle speed" in err
 
 
