@@ -13,6 +13,12 @@ inside it, except where two ``SLIN`` meet at a corner; so:
   ``$BASE``, a feed change's ``$VEL.CP``, a CL event's hook), and at ``max_segments``; it ends with
   ``C_SPL`` (blended into the next block by ``$APO.CDIS``) when the path goes on with a path move.
 
+Joint moves stay ``PTP`` (with exact axis values) in spline mode. A ``SPLINE`` block holds only
+``SPL``, ``SLIN`` and ``SCIRC``; an individual ``SPTP`` after it could be blended with ``C_SPL``,
+but every joint move and every added move starts from a standstill by the safe-motion rules (its
+sweep is checked from that point, ``postproc.motion``), so there is no blend to gain, and ``PTP``
+also runs where spline motions are not available.
+
 Functions only compute; ``krl.py`` and the ``src.j2`` template place the result.
 """
 
