@@ -35,6 +35,9 @@ TEXT_WORDS = text_words_regex()
 _TEXT_WORD = re.compile(TEXT_WORDS)
 #: Record words of two words (any other "WORD WORD" is a record word and a minor word: MULTAX ON).
 MULTIWORD = frozenset({"TOOL PATH"})
+#: The record word of a line of numbers alone: a further point of the GOTO before it (no record
+#: in a file has this word; messages say "a point line").
+POINT = "+GOTO"
 
 
 def text_record(text: str) -> tuple[str, str]:
@@ -167,6 +170,25 @@ class _ToRecords(Transformer[Token, list[Record]]):
             stop = max(stop, end)
         return Record(major, params, line, column, start, end, end_line, has_slash, comment, stop=stop)
 
+    def points(self, children: list[Token]) -> Record:
+        """A line of numbers alone (``0.0, 10.0, 0.0``): a further point of the GOTO before it."""
+        comment = children[-1] if children[-1].type == "COMMENT" else None
+        values = children[:-1] if comment is not None else children
+        head, last = values[0], values[-1]
+        end = last.end_pos or 0
+        return Record(
+            POINT,
+            slots(values),
+            head.line or 0,
+            head.column or 0,
+            head.start_pos or 0,
+            end,
+            last.end_line or 0,
+            False,
+            None if comment is None else str(comment)[2:],
+            stop=max(end, (comment.end_pos or 0) if comment is not None else 0),
+        )
+
     def bare(self, children: list[Token]) -> Record:
         """Values after the record word without a slash (``SPINDL 1000,CLW``)."""
         comment = children[-1] if children[-1].type == "COMMENT" else None
@@ -288,9 +310,26 @@ def _syntax_error(
     if line is None or line < 1:
         line, column = _end_position(text)
     column = column or 1
+    message += _comment_hint(source_line(text, line), column)
     if statements is not None:
         line, column = statements.position(line, column)
     return ClsfSyntaxError(file, line, column, message, source_line(source, line))
+
+
+#: What other languages start a comment with; a CL line starting so is a comment written wrongly.
+_FOREIGN_COMMENTS = ("#", "//", ";", "(", "%", "!", "'")
+
+
+def _comment_hint(stmt: str, column: int) -> str:
+    """A hint when the statement starts, at ``column``, with another language's comment mark
+    (a line commented out by hand: ``#TOOLNO/13,1``)."""
+    lead = len(stmt) - len(stmt.lstrip())
+    if column - 1 != lead:
+        return ""
+    for mark in _FOREIGN_COMMENTS:
+        if stmt.startswith(mark, lead):
+            return f" (a comment in a CL file starts with '$$'; {mark!r} does not start one)"
+    return ""
 
 
 def _end_position(text: str) -> tuple[int, int]:
