@@ -48,6 +48,6 @@ def refuse(text: str) -> str:
     return str(refuse_error(text))
 
 
-def refusal_line(text: str) -> str:
+def refuse_line(text: str) -> str:
     """The first line of the message both paths give for ``text`` (without the source line and caret)."""
     return refuse(text).splitlines()[0]
