@@ -42,17 +42,21 @@ SAMPLES = ("nx_variable_contour.cls", "nx_3plus2.cls", "fusion_apt.cls")
 def timing(n: int) -> None:
     cell = make_cell()
     tp = make_path(n)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     optimise(tp, cell)
-    t_opt = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    t_opt, c_opt = time.perf_counter() - t0, time.process_time() - c0
+    t0, c0 = time.perf_counter(), time.process_time()
     res = place(tp, cell)
-    t_place = time.perf_counter() - t0
+    t_place, c_place = time.perf_counter() - t0, time.process_time() - c0
     s = res.seconds
     search = s["prepare"] + s["global"] + s["local"] + s.get("front", 0.0)
-    print(f"{n} points, {len(res.setup.sub)} in the subsample; one full optimise: {t_opt:.1f} s")
     print(
-        f"place: {t_place:.1f} s = {t_place / t_opt:.2f}x one optimise; search {search:.1f} s "
+        f"{n} points, {len(res.setup.sub)} in the subsample; one full optimise: {t_opt:.1f} s "
+        f"({c_opt:.1f} s CPU)"
+    )
+    print(
+        f"place: {t_place:.1f} s = {t_place / t_opt:.2f}x one optimise ({c_place:.1f} s CPU: "
+        f"{c_place / c_opt:.2f}x its CPU time); search {search:.1f} s "
         f"({search / t_opt:.2f}x), final full run(s) {s['final']:.1f} s ({s['final'] / t_opt:.2f}x)"
     )
     print("  stages: " + ", ".join(f"{k} {v:.1f} s" for k, v in s.items()))
