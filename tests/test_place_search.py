@@ -151,8 +151,9 @@ def test_the_moves_from_and_to_home_are_measured_as_the_motion_checker_measures_
     setup = evaluate.prepare(toolpath, cell)
     assert setup.ends is not None
     ours = ends.clearance(cell, setup.ends, cell.base_T_wobj, plan.q[0], plan.q[-1])
-    # the same moves from the same poses, sampled ten times more sparsely (10 mm of the farthest point)
-    assert theirs - 0.002 <= ours <= theirs + 0.011
+    # the same moves from the same poses, sampled ten times more sparsely (10 mm of the farthest
+    # point): a lower bound of the swept clearance, within the half spacings of both samplings
+    assert theirs - 0.0055 - 1e-9 <= ours <= theirs
 
 
 def test_a_placement_whose_move_home_enters_the_keep_out_is_infeasible(toolpath, cell) -> None:  # type: ignore[no-untyped-def]

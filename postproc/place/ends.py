@@ -100,10 +100,12 @@ def _clear_axes(cell: Cell, ends: Ends, T: F64, k: int, q: F64) -> F64:
 
 
 def clearance(cell: Cell, ends: Ends, T: F64, q_first: F64, q_last: F64) -> float:
-    """m: the smallest clearance from the keep-out volume of the tool's body along the joint
-    moves home → first cut and last cut → home at the placement ``T`` (base_T_wobj), with the
-    coarse plan's poses ``q_first, q_last (6,)`` rad at the path's ends (negative: the deepest
-    entry; the motion checker refuses a program below 0)."""
+    """m: a lower bound of the smallest clearance from the keep-out volume of the tool's body
+    along the joint moves home → first cut and last cut → home at the placement ``T``
+    (base_T_wobj), with the coarse plan's poses ``q_first, q_last (6,)`` rad at the path's ends
+    (negative: the deepest entry; the motion checker refuses a program below 0). No checked point
+    moves more than ``SPACING`` between two samples, so the sampled minimum less half of it bounds
+    the swept one from below."""
     qa = np.stack([ends.home, _clear_axes(cell, ends, T, 1, q_last)])  # (2, 6) starts
     qb = np.stack([_clear_axes(cell, ends, T, 0, q_first), ends.home])  # (2, 6) ends
     pieces = np.minimum(S.ptp_pieces(qa, qb, ends.reach, SPACING), S.MAX_SAMPLES)
@@ -111,4 +113,4 @@ def clearance(cell: Cell, ends: Ends, T: F64, q_first: F64, q_last: F64) -> floa
     q = S.ptp_axes(qa, qb, smp)  # (samples, 6)
     wTb = np.asarray(np.linalg.inv(T), dtype=float)  # wobj_T_base
     clr, _ = body_clearance(cell.robot, ends.keepout, q, ends.body, ends.radii, wTb)
-    return float(np.min(clr))
+    return float(np.min(clr)) - 0.5 * SPACING
