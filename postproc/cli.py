@@ -1,4 +1,5 @@
-"""The ``postproc`` command: argument parsing, I/O and exit codes only; the work is in the stages.
+"""The ``postproc`` command: argument parsing and exit codes only. The parsed command line becomes a
+``postproc.run.Request``, which ``postproc.run.run`` carries out through the stages.
 
 Exit status: 0 done, 1 bad input or no feasible plan, 2 usage error.
 """
@@ -6,23 +7,26 @@ Exit status: 0 done, 1 bad input or no feasible plan, 2 usage error.
 from __future__ import annotations
 
 import argparse
-import contextlib
-import dataclasses
-import hashlib
-import io
 import json
 import math
 import os
 import re
 import sys
-import time
-import warnings
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
-from postproc.errors import PostprocError, TargetError, UnreachableError
+from postproc.errors import PostprocError
+from postproc.run import (  # noqa: F401  (Stages, stages: what a test substitutes)
+    OPTION_FLAGS,
+    Messages,
+    Request,
+    Stages,
+    UsageError,
+    read_input,
+    run,
+    stages,
+    target_options,
+)
 
 EXIT_OK, EXIT_INPUT, EXIT_USAGE = 0, 1, 2
 #: Smallest --gamma-step (degrees): 7200 γ values (the cell's optimiser.gamma_step_deg has the same).
@@ -46,10 +50,6 @@ exit status: 0 done, 1 bad input or no feasible plan (the message names the file
 reason), 2 usage error (bad option, unknown target, target for another robot vendor)."""
 
 
-class UsageError(Exception):
-    """A problem with the command line itself (exit status 2)."""
-
-
 _LONG_NUMBER = re.compile(r"-?\d{13,}(?:\.\d*)?(?:[eE][-+]?\d+)?|-?\d+\.\d{13,}(?:[eE][-+]?\d+)?")
 
 
@@ -57,24 +57,6 @@ def shorten_numbers(message: str) -> str:
     """A message with every number of more than 12 digits written with 6 significant digits
     (``1000000000000000052504760255204420248704468581108...`` becomes ``1e+300``)."""
     return _LONG_NUMBER.sub(lambda m: f"{float(m.group(0)):.6g}", message)
-
-
-@dataclasses.dataclass(frozen=True)
-class Stages:
-    """The stage functions the command runs (imported lazily; a test may substitute them)."""
-
-    read_toolpath: Callable[..., Any]
-    load_cell: Callable[..., Any]
-    default_cell_path: Callable[..., Any]
-    optimise: Callable[..., Any]
-
-
-def stages() -> Stages:
-    from postproc.cl.reader import read_toolpath
-    from postproc.optimise.search import optimise
-    from postproc.robot.cell import default_cell_path, load_cell
-
-    return Stages(read_toolpath, load_cell, default_cell_path, optimise)
 
 
 def describe(names: list[str]) -> str:
@@ -151,93 +133,11 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-class Messages:
-    """Warnings and information for stderr; each distinct warning once, with a count."""
-
-    def __init__(self, quiet: bool, verbose: bool) -> None:
-        self.quiet, self.verbose = quiet, verbose
-        self.warnings: list[str] = []
-
-    def warn(self, message: str) -> None:
-        self.warnings.append(str(message))
-
-    def info(self, message: str) -> None:
-        if self.verbose:
-            print(f"postproc: {message}", file=sys.stderr)
-
-    def flush(self) -> None:
-        counts: dict[str, int] = {}
-        for msg in self.warnings:
-            counts[msg] = counts.get(msg, 0) + 1
-        for msg, n in counts.items():
-            suffix = f" (x{n})" if n > 1 else ""
-            print(f"postproc: warning: {msg}{suffix}", file=sys.stderr)
-        self.warnings.clear()
-
-
-@contextmanager
-def _captured(messages: Messages) -> Iterator[None]:
-    """Python warnings raised by a stage become our warnings (printed once each, at the end)."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
-            yield
-        finally:
-            for w in caught:
-                messages.warn(str(w.message))
-
-
-def _read_input(name: str) -> tuple[Any, str, bytes]:
-    """``(source for read_toolpath, display name, raw bytes)``."""
-    if name == "-":
-        raw = sys.stdin.buffer.read() if hasattr(sys.stdin, "buffer") else sys.stdin.read().encode()
-        try:
-            text = raw.decode("utf-8")
-        except UnicodeDecodeError:
-            text = raw.decode("latin-1")
-        stream = io.StringIO(text)
-        stream.name = "<stdin>"
-        return stream, "<stdin>", raw
-    path = Path(name)
-    if not path.exists():
-        raise PostprocError(f"{name}: no such file")
-    if path.is_dir():
-        raise PostprocError(f"{name}: is a directory, expected a CL file")
-    return path, name, path.read_bytes()
-
-
-def _load_cell(st: Stages, args: argparse.Namespace, target_vendor: str | None) -> Any:
-    """The cell of ``--cell`` (default: the shipped cell of the target's vendor, else of the
-    ``--robot``'s vendor, else KUKA), with ``--robot`` put in."""
-    robot = None
-    if args.robot:
-        from postproc.robot.library import load_robot
-
-        robot = load_robot(args.robot)
-    if args.cell:
-        if not Path(args.cell).exists():
-            raise PostprocError(f"{args.cell}: no such cell file")
-        cell = st.load_cell(args.cell)
-    else:
-        robot_vendor = robot.vendor if robot is not None and robot.vendor != "generic" else None
-        vendor = target_vendor or robot_vendor or "kuka"
-        cell = st.load_cell(st.default_cell_path(vendor))
-    if robot is not None:
-        from postproc.robot.cell import with_robot
-
-        cell = with_robot(cell, robot)
-    return cell
-
-
-def _default_target(vendor: str) -> str:
-    return {"kuka": "krl", "abb": "rapid"}.get(vendor, "joints")
-
-
 def _summary(args: argparse.Namespace) -> int:
     from postproc.cl.reader import read_toolpath
     from postproc.cl.summary import summary_dict, summary_text
 
-    source, _, _ = _read_input(args.file)
+    source, _, _ = read_input(args.file)
     toolpath = read_toolpath(source)
     if args.json:
         json.dump(summary_dict(toolpath), sys.stdout, indent=2)
@@ -245,14 +145,6 @@ def _summary(args: argparse.Namespace) -> int:
     else:
         sys.stdout.write(summary_text(toolpath))
     return EXIT_OK
-
-
-def _progress(args: argparse.Namespace) -> Any:
-    try:
-        from postproc.report.progress import Progress, progress_enabled
-    except ImportError:
-        return None
-    return Progress(progress_enabled(args.quiet, sys.stderr))
 
 
 def _check_options(args: argparse.Namespace) -> None:
@@ -272,19 +164,15 @@ def _check_options(args: argparse.Namespace) -> None:
         check_preview_target(args.preview)  # a wrong name or a missing extra, before any work
     if args.template_dir is not None and not Path(args.template_dir).is_dir():
         raise UsageError(f"--template-dir {args.template_dir}: not a directory")
-    given_options(args)  # the form of every --target-option
+    given = given_options(args)  # the form of every --target-option
     if args.target:
         from postproc.emit.targets import get_target
 
         target = get_target(args.target)
-        target_options(args, target, "")  # before any work
+        target_options(given, target, "")  # before any work
         if args.output == "-" and len(target.suffixes) > 1:
             raise UsageError(f"target {args.target} writes several files; -o - needs a single-file "
                              "target (give a directory)")
-
-
-#: Options of a target that have a flag of their own.
-OPTION_FLAGS = {"krl_motion": "--krl-motion"}
 
 
 def given_options(args: argparse.Namespace) -> dict[str, str]:
@@ -305,155 +193,15 @@ def given_options(args: argparse.Namespace) -> dict[str, str]:
     return out
 
 
-def target_options(args: argparse.Namespace, target: Any, why: str) -> dict[str, object]:
-    """The command line's target options checked against ``target`` (``why``: how the target was
-    chosen, for the message); a wrong one is a usage error."""
-    from postproc.emit.targets import available, check_options, get_target
-
-    given = given_options(args)
-    declared = {o.name for o in target.options}
-    for key, flag in OPTION_FLAGS.items():
-        if key in given and key not in declared:
-            owners = [n for n in available() if any(o.name == key for o in get_target(n).options)]
-            raise UsageError(f"{flag} is an option of target {', '.join(owners)}, not of {target.name}{why}")
-    try:
-        return check_options(target, given)
-    except TargetError as err:
-        raise UsageError(f"{err}{why}") from None
-
-
-def _run(args: argparse.Namespace, messages: Messages) -> int:
-    from postproc.emit.output import place_files, program_name, target_for_output
-    from postproc.emit.targets import check_vendor, get_target
-    from postproc.emit.targets import render as render_program
-    from postproc.outputs import Extras, RunInfo, failed_name, write_outputs
-
-    stage_seconds: dict[str, float] = {}
-
-    def timed(stage: str, fn: Callable[[], Any]) -> Any:
-        t0 = time.perf_counter()
-        try:
-            with _captured(messages):
-                return fn()
-        finally:
-            stage_seconds[stage] = time.perf_counter() - t0
-
-    target = get_target(args.target) if args.target else target_for_output(args.output)
-    source, display, raw = _read_input(args.file)
-
-    def run_info(plan: Any) -> RunInfo:
-        """The run as the report and the preview describe it (stage times and warnings so far)."""
-        assert target is not None  # chosen before the optimiser runs
-        options = {
-            "target": target.name, "cell": cell.source, "robot": cell.robot.name,
-            "index": plan.index, "objective": plan.objective,
-            "gamma_step_deg": args.gamma_step, "max_lines": args.max_lines,
-            "newline": args.newline, "template_dir": args.template_dir,
-            "krl_motion": args.krl_motion, "target_options": chosen,
-        }
-        return RunInfo(display, hashlib.sha256(raw).hexdigest(), options, stage_seconds,
-                       messages.warnings, raw)
-
-    st = stages()
-    progress = _progress(args)
-
-    def step(stage: str, fn: Callable[[], Any]) -> Any:
-        """A stage without its own progress reports: one tick before and after."""
-        if progress is not None:
-            progress(stage, 0, 1)
-        result = timed(stage, fn)
-        if progress is not None:
-            progress(stage, 1, 1)
-        return result
-
-    try:
-        toolpath = step("parse", lambda: st.read_toolpath(source))
-        for w in toolpath.warnings:
-            messages.warn(w)
-        cell = timed("cell", lambda: _load_cell(st, args, target.vendor if target else None))
-        why = ""
-        if target is None:
-            target = get_target(_default_target(cell.robot.vendor))
-            why = f" (the target chosen for the cell's {cell.robot.vendor.upper()} robot; give --target)"
-        elif not args.target:
-            why = f" (the target chosen by the suffix of -o {args.output})"
-        chosen = target_options(args, target, why)
-        try:
-            check_vendor(target, cell.robot.vendor, cell.robot.name)
-        except TargetError as err:
-            raise UsageError(str(err)) from None
-        try:
-            plan = timed("optimise", lambda: st.optimise(
-                toolpath, cell, index=args.index, objective=args.objective,
-                gamma_step=None if args.gamma_step is None else math.radians(args.gamma_step),
-                progress=progress,
-            ))
-        except UnreachableError as err:
-            # No program, but the γ map, the report and the preview show where and why
-            # (docs/method.md §5), under names that say so: those of the last good run stay as they were.
-            if err.plan is not None and (args.plot or args.report or args.preview):
-                written = write_outputs(None, err.plan, Extras.of(args.report, args.plot, args.preview)
-                                        .failed(), run_info(err.plan), timed, [])
-                for path in written:
-                    what = {".json": "report", ".html": "preview"}.get(path.suffix.lower(), "map")
-                    messages.warn(f"no feasible plan: wrote the failure {what} {path} to show where and why")
-            raise
-        if not plan.motion:  # a plan from elsewhere: simulate it before anything is written
-            from postproc.motion.check import check, require_safe
-
-            require_safe(plan, timed("check", lambda: check(plan)))
-        for w in plan.warnings:
-            messages.warn(w)
-        rendered = step("emit", lambda: render_program(
-            plan, target, program=program_name(args.output, toolpath.part_name, display),
-            max_lines=args.max_lines, newline=args.newline, template_dir=args.template_dir,
-            stamp=args.stamp, **chosen,
-        ))
-    finally:
-        if progress is not None:
-            progress.close()
-    for w in rendered.warnings:
-        messages.warn(w)
-    outputs, notes = place_files(args.output, rendered.files, target)
-    for note in notes:
-        messages.warn(note)
-    created: list[Path] = []
-    try:
-        written = write_outputs(outputs, plan, Extras.of(args.report, args.plot, args.preview),
-                                run_info(plan), timed, created)
-    except BaseException:
-        for d in reversed(created):  # directories this run made, if still empty
-            with contextlib.suppress(OSError):
-                d.rmdir()
-        raise
-    if outputs is None:
-        data = next(iter(rendered.files.values()))
-        sys.stdout.flush()
-        sys.stdout.buffer.write(data)
-        sys.stdout.buffer.flush()
-    messages.info(
-        f"{len(toolpath)} motions, {len(plan.segment_starts())} segments; "
-        + ", ".join(f"{k} {v:.2f} s" for k, v in stage_seconds.items())
+def request(args: argparse.Namespace) -> Request:
+    """The run that the parsed command line ``args`` asks for."""
+    return Request(
+        file=args.file, target=args.target, cell=args.cell, robot=args.robot, output=args.output,
+        index=args.index, objective=args.objective, gamma_step_deg=args.gamma_step,
+        max_lines=args.max_lines, template_dir=args.template_dir, target_options=given_options(args),
+        newline=args.newline, stamp=args.stamp, report=args.report, plot=args.plot,
+        preview=args.preview, quiet=args.quiet,
     )
-    mo = plan.motion
-    if mo:
-        ct = mo.get("cycle_time_s", {})
-        messages.info(
-            f"motion check: {mo.get('moves')} moves ({mo.get('added_moves')} added, "
-            f"{mo.get('reconfigurations')} reconfigurations), largest deviation from the CL path "
-            f"{mo.get('max_deviation_mm')} mm, smallest clearance of a joint move "
-            f"{mo.get('min_clearance_mm')} mm"
-            + (f", cycle time {ct.get('total')} s" if isinstance(ct, dict) else "")
-        )
-    for path in written:
-        messages.info(f"wrote {path}")
-    for extra in (args.report, args.plot, args.preview):
-        stale = failed_name(extra) if extra else None
-        if stale is not None and stale.is_file():  # the failure report of an earlier run
-            with contextlib.suppress(OSError):
-                stale.unlink()
-                messages.info(f"removed the failure report {stale} of an earlier run")
-    return EXIT_OK
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -464,7 +212,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         _check_options(args)
         if args.summary:
             return _summary(args)
-        return _run(args, messages)
+        run(request(args), messages, stages())
+        return EXIT_OK
     except UsageError as err:
         messages.flush()
         parser.print_usage(sys.stderr)
