@@ -22,6 +22,7 @@ from postproc.run import (  # noqa: F401  (Stages, stages: what a test substitut
     Request,
     Stages,
     UsageError,
+    plan_only,
     read_input,
     run,
     stages,
@@ -80,7 +81,16 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("file", help="CL file (NX CLSF or APT), or - for standard input")
-    parser.add_argument("--summary", action="store_true", help="print a summary of the tool path only")
+    parser.add_argument(
+        "--summary", action="store_true",
+        help="print a summary of the tool path (with --plan: and of its plan) and write nothing",
+    )
+    parser.add_argument(
+        "--plan", action="store_true",
+        help="with --summary: also plan the path as a program run would (--cell, --robot, --target, "
+        "--index, --objective, --gamma-step) and print the plan's figures: kappa, cycle time, "
+        "transitions and reconfigurations, the motion check's largest deviation and smallest clearance",
+    )
     parser.add_argument("--json", action="store_true", help="with --summary: as JSON")
     parser.add_argument(
         "-t", "--target", choices=targets, metavar="TARGET",
@@ -133,23 +143,36 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _summary(args: argparse.Namespace) -> int:
+def _summary(args: argparse.Namespace, messages: Messages) -> int:
     from postproc.cl.reader import read_toolpath
     from postproc.cl.summary import summary_dict, summary_text
 
-    source, _, _ = read_input(args.file)
-    toolpath = read_toolpath(source)
+    plan = None
+    if args.plan:
+        toolpath, plan = plan_only(request(args), messages, stages())
+    else:
+        source, _, _ = read_input(args.file)
+        toolpath = read_toolpath(source)
+    if plan is not None:
+        from postproc.report.plan_summary import plan_summary_dict, plan_summary_text
     if args.json:
-        json.dump(summary_dict(toolpath), sys.stdout, indent=2)
+        d = summary_dict(toolpath)
+        if plan is not None:
+            d["plan"] = plan_summary_dict(plan)
+        json.dump(d, sys.stdout, indent=2)
         sys.stdout.write("\n")
     else:
         sys.stdout.write(summary_text(toolpath))
+        if plan is not None:
+            sys.stdout.write(plan_summary_text(plan_summary_dict(plan)))
     return EXIT_OK
 
 
 def _check_options(args: argparse.Namespace) -> None:
     if args.json and not args.summary:
         raise UsageError("--json needs --summary")
+    if args.plan and not args.summary:
+        raise UsageError("--plan needs --summary")
     if args.gamma_step is not None and not (
         GAMMA_STEP_MIN_DEG <= args.gamma_step <= 180 and math.isfinite(args.gamma_step)
     ):
@@ -211,7 +234,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         _check_options(args)
         if args.summary:
-            return _summary(args)
+            return _summary(args, messages)
         run(request(args), messages, stages())
         return EXIT_OK
     except UsageError as err:

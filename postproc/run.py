@@ -310,3 +310,33 @@ def run(request: Request, messages: Messages, st: Stages) -> None:
             with contextlib.suppress(OSError):
                 stale.unlink()
                 messages.info(f"removed the failure report {stale} of an earlier run")
+
+
+def plan_only(request: Request, messages: Messages, st: Stages) -> tuple[Any, Any]:
+    """``(tool path, plan)`` of ``request`` planned as a program run plans them (the same cell,
+    robot, index, objective and γ step; the plan simulated by the motion checker), with nothing
+    written: for ``--summary --plan``."""
+    from postproc.emit.targets import get_target
+
+    target = get_target(request.target) if request.target else None
+    source, _, _ = read_input(request.file)
+    progress = _progress(request.quiet)
+    try:
+        with captured(messages):
+            toolpath = st.read_toolpath(source)
+            cell = choose_cell(st, request, target.vendor if target else None)
+            plan = st.optimise(
+                toolpath, cell, index=request.index, objective=request.objective,
+                gamma_step=None if request.gamma_step_deg is None else math.radians(request.gamma_step_deg),
+                progress=progress,
+            )
+            if not plan.motion:  # a plan from elsewhere: simulate it as a run would
+                from postproc.motion.check import check, require_safe
+
+                require_safe(plan, check(plan))
+    finally:
+        if progress is not None:
+            progress.close()
+    for w in plan.warnings:
+        messages.warn(w)
+    return toolpath, plan
