@@ -158,3 +158,56 @@ def test_play_advances_the_slider_and_pause_stops_it(browser_page):
     page.wait_for_timeout(500)
     assert page.input_value("#slider") == stopped
     assert page.text_content("#play").strip().endswith("play")
+
+
+def test_clearance_text_says_no_obstacles_in_a_cell_without_them(browser_page):
+    page, _, _ = browser_page
+    page.evaluate("window.postprocPreview.show(0)")
+    assert page.text_content("#clearance") == "clearance: no obstacles in this cell"
+
+
+def _expected_clearance(c, s: int) -> str:
+    """The clearance line for shown pose ``s``: nearest obstacle first with its nearest part, then
+    the others; a value at or above the query's exact range is a bound (≥, no part named), one ≤ 0
+    a collision."""
+    order = np.argsort(c.clearance[s], kind="stable")
+    items = []
+    for j in order:
+        v = float(c.clearance[s, j])
+        bound = v >= c.exact_below
+        items.append((v, bound, c.obstacles[j], None if bound else c.parts[c.part[s, j]]))
+
+    def mm(v: float, bound: bool) -> str:
+        return ("≥ " if bound else "") + f"{v * 1e3:.1f} mm"
+
+    v, bound, obstacle, part = items[0]
+    who = f"{part} to {obstacle}" if part else obstacle
+    out = (f"collision: {part} in {obstacle}, {-v * 1e3:.1f} mm deep" if v <= 0
+           else f"clearance {mm(v, bound)}: {who}")
+    for v, bound, obstacle, part in items[1:]:
+        out += f" · {obstacle}" + (f": collision, {-v * 1e3:.1f} mm deep" if v <= 0 else f" {mm(v, bound)}")
+        out += f" ({part})" if part else ""
+    return out
+
+
+def test_clearance_text_names_the_nearest_part_and_obstacle(browser_page, tmp_path):
+    from postproc.report.preview_collision import clearance_function
+    from postproc.report.preview_data import preview_data
+
+    cell = load_cell(ROOT / "samples" / "cells" / "kr500_fixture.toml")
+    plan = optimise(read_toolpath(SAMPLE), cell)
+    path = tmp_path / "fixture.html"
+    write_preview(plan, path, source_text=SAMPLE.read_text())
+    c = preview_data(plan, clearance=clearance_function(plan)).clearance
+    assert c is not None and set(c.obstacles) == {"table", "part", "fixture"}
+    lowest = int(np.argmin(c.smallest()))
+    picks = sorted({0, lowest, len(c) // 2, len(c) - 1})
+    page = browser_page[0].context.new_page()  # a second page in the same offline browser
+    try:
+        page.goto(path.as_uri())
+        page.wait_for_function(READY, timeout=60_000)
+        for s in picks:
+            page.evaluate("k => window.postprocPreview.show(k)", s)
+            assert page.text_content("#clearance") == _expected_clearance(c, s)
+    finally:
+        page.close()

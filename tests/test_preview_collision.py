@@ -11,7 +11,7 @@ import pytest
 
 from postproc.cl.reader import read_toolpath
 from postproc.collision.model import cutter_from_toolpath, prepare
-from postproc.collision.query import check_joints
+from postproc.collision.query import EXACT_BELOW, check_joints, clearance_by_obstacle
 from postproc.optimise.search import optimise
 from postproc.report.preview_collision import clearance_function, obstacle_solids, robot_solids, tool_solids
 from postproc.report.preview_data import preview_data
@@ -94,4 +94,16 @@ def test_page_clearance_is_the_collision_query_at_the_shown_poses(cell):
     assert clearance is not None
     data = preview_data(plan, clearance=clearance)
     model = prepare(cell, cutter_from_toolpath(plan.toolpath))
-    assert np.allclose(data.clearance, check_joints(model, plan.q[data.shown]).clearance)
+    q = plan.q[data.shown]
+    c = data.clearance
+    assert c is not None and c.obstacles == model.env.names and c.parts == model.part_names
+    for j, per in enumerate(clearance_by_obstacle(model, q)):  # one column per obstacle
+        assert np.allclose(c.clearance[:, j], per.clearance) and np.array_equal(c.part[:, j], per.part)
+    # where the query resolves the distance, the nearest obstacle and part are the whole query's
+    whole = check_joints(model, q)
+    near = whole.clearance < EXACT_BELOW
+    assert near.any()
+    assert np.allclose(c.smallest()[near], whole.clearance[near], atol=1e-6)
+    j = np.argmin(c.clearance, axis=1)
+    assert np.array_equal(j[near], whole.obstacle[near])
+    assert np.array_equal(c.part[np.arange(len(j)), j][near], whole.part[near])

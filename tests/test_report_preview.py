@@ -17,6 +17,7 @@ from postproc.errors import TargetError
 from postproc.optimise.search import optimise
 from postproc.report.plot import reduce_map
 from postproc.report.preview import decode_array, read_payload, render_page, write_preview
+from postproc.report.preview_collision import PoseClearance
 from postproc.report.preview_data import (
     MAP_COLUMNS,
     MAP_ROWS,
@@ -127,14 +128,21 @@ def test_special_points_are_always_on_the_slider(plan, page):
     assert plan.kappa[payload["weakest"]] == np.nanmin(np.where(cutting, plan.kappa, np.nan))
 
 
-def test_reconfigurations_are_segment_starts_with_a_branch_change_or_a_gamma_jump(plan):
+def test_reconfigurations_are_the_plans_reconfigure_transitions():
+    """The page marks where the plan reconfigures (its ``reconfigure`` transitions, at the point
+    where the retract leaves the path), not a rule of its own: a tool change that changes the
+    branch is not one."""
+    plan = optimise(read_toolpath(ROOT / "tests" / "cases" / "emit_two_ops.cls"),
+                    load_cell(default_cell_path("kuka")))
+    expected = [t.before - 1 for t in plan.transitions if t.reason == "reconfigure"]
+    assert expected  # the case reconfigures once
     reconf = reconfiguration_points(plan)
-    starts = plan.segment_starts()
-    assert set(reconf) <= set(starts[starts > 0])
-    for s in starts[starts > 0]:
-        jump = abs((plan.gamma[s] - plan.gamma[s - 1] + np.pi) % (2 * np.pi) - np.pi)
-        changed = plan.branch[s] != plan.branch[s - 1] or jump > plan.cell.constraints.dgamma_max + 1e-9
-        assert (s in reconf) == changed
+    assert reconf.tolist() == expected
+    assert set((reconf + 1).tolist()) <= set(plan.segment_starts().tolist())  # a new segment after it
+    tool_changes = {t.before - 1 for t in plan.transitions if t.reason == "tool_change"}
+    assert tool_changes and not tool_changes & set(reconf.tolist())
+    data = preview_data(plan)
+    assert data.reconfigurations.tolist() == expected and set(expected) <= set(data.shown.tolist())
 
 
 def test_every_point_keeps_its_kappa_while_the_slider_is_subsampled():
@@ -191,7 +199,8 @@ def test_clearance_is_asked_for_the_shown_poses_and_shown_in_mm(plan, plotly):
 
     def flange_height(q):  # a stand-in obstacle: the floor at z = 0 of the base
         asked.append(q)
-        return kinematics.fk(robot, q)[:, 2, 3]
+        h = kinematics.fk(robot, q)[:, 2, 3]
+        return PoseClearance(h[:, None], np.zeros((len(q), 1), np.int16), ("floor",), ("flange",), np.inf)
 
     data = preview_data(plan, clearance=flange_height)
     (q,) = asked
@@ -199,6 +208,10 @@ def test_clearance_is_asked_for_the_shown_poses_and_shown_in_mm(plan, plotly):
     payload = read_payload(render_page(data))
     expected = 1e3 * kinematics.fk(robot, plan.q[data.shown])[:, 2, 3]
     assert np.allclose(decode_array(payload["clearance_mm"]), expected)
+    c = payload["clearance"]
+    assert c["obstacles"] == ["floor"] and c["parts"] == ["flange"] and c["exact_below_mm"] is None
+    assert np.allclose(decode_array(c["mm"]), expected[:, None])
+    assert (decode_array(c["part"]) == 0).all()
     assert read_payload(render_page(preview_data(plan)))["clearance_mm"] is None
 
 

@@ -31,6 +31,7 @@ from postproc.report.preview_data import PreviewData, preview_data
 
 if TYPE_CHECKING:
     from postproc.optimise.plan import Plan
+    from postproc.report.preview_collision import PoseClearance
     from postproc.report.preview_shapes import Solid
 
 #: Version of the page's data layout (``read_payload`` refuses others).
@@ -130,7 +131,8 @@ def payload(data: PreviewData) -> dict[str, Any]:
         "ghost_kappa": _b64(data.ghost_kappa, "f8"),
         "line": _b64(data.line, "i4"),
         "cl_text": list(data.cl_text),
-        "clearance_mm": None if data.clearance is None else _b64(data.clearance * 1e3, "f8"),
+        "clearance_mm": None if data.clearance is None else _b64(data.clearance.smallest() * 1e3, "f8"),
+        "clearance": None if data.clearance is None else _clearance(data.clearance),
         "solids": [_solid(s) for s in data.solids],
         "static_solids": [_solid(s) for s in data.static_solids],
         "bounds": _bounds(data),
@@ -143,6 +145,15 @@ def payload(data: PreviewData) -> dict[str, Any]:
             "lines": lines,
         },
     }
+
+
+def _clearance(c: PoseClearance) -> dict[str, Any]:
+    """The shown poses' clearance per obstacle for the page: ``mm (K, n)``, the nearest part of
+    each ``part (K, n)`` (index into ``parts``, −1: none), and ``exact_below_mm``, from which on a
+    value is a lower bound (None: every value is resolved)."""
+    exact = round(c.exact_below * 1e3, 6) if np.isfinite(c.exact_below) else None
+    return {"obstacles": list(c.obstacles), "parts": list(c.parts), "mm": _b64(c.clearance * 1e3, "f8"),
+            "part": _b64(c.part, "i4"), "exact_below_mm": exact}
 
 
 def _script_json(obj: Any) -> str:
@@ -186,7 +197,7 @@ def check_preview_target(path: str | os.PathLike[str]) -> None:
 
 def write_preview(plan: Plan, path: str | os.PathLike[str], *, source_text: str | None = None,
                   static_solids: tuple[Solid, ...] = (),
-                  clearance: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None) -> Path:
+                  clearance: Callable[[NDArray[np.float64]], PoseClearance] | None = None) -> Path:
     """Write the preview page of ``plan`` to ``path`` atomically: with the cell's obstacles and the
     clearance of the collision model unless ``static_solids`` / ``clearance`` are given. Raises
     ``TargetError`` without plotly (with the install command) or for a name that does not end in

@@ -2,9 +2,11 @@
 
 Everything is in the robot base frame, SI units (m, rad, N/µm). The tool path keeps every point (for
 the κ colouring); the robot is posed at the *shown* points only, a subsample of at most
-``MAX_SHOWN`` points that always holds the segment starts, the reconfiguration points and the weakest
-point, so that a large path gives a bounded page. The link frames come from
-``postproc.robot.links`` (one owner for them); the page moves each solid with its frame.
+``MAX_SHOWN`` points that always holds the segment starts, the reconfiguration points (the plan's
+``reconfigure`` transitions) and the weakest point, so that a large path gives a bounded page. The
+link frames come from ``postproc.robot.links`` (one owner for them); the page moves each solid with
+its frame. The clearance of the shown poses is given per obstacle, with the robot or tool part
+nearest to each (``postproc.report.preview_collision.PoseClearance``).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from postproc.robot.links import link_frames
 
 if TYPE_CHECKING:
     from postproc.optimise.plan import Plan
+    from postproc.report.preview_collision import PoseClearance
 
 F64 = NDArray[np.float64]
 I64 = NDArray[np.int64]
@@ -48,7 +51,8 @@ class PreviewData:
     link frames of the plan (``postproc.robot.links.FRAME_NAMES``) and ``ghost_frames`` those of the
     ghost baseline (NaN where it has no feasible pose); ``q``/``ghost_q (K, 6)`` rad axis values,
     ``gamma``/``ghost_gamma (K,)`` rad, ``kappa``/``ghost_kappa (K,)`` N/µm, ``line (K,)`` source
-    lines and ``cl_text`` their text; ``clearance (K,)`` m or None without a collision model.
+    lines and ``cl_text`` their text; ``clearance`` the shown poses' clearance to each obstacle and
+    the part nearest to it, or None without a collision model.
     ``solids`` move with their frame, ``static_solids`` stay in the base frame. The γ map:
     ``map_kappa (n, m)`` float32, ``map_reason (n, m)`` uint8 reason codes, ``map_point_edges
     (n+1,)`` point index edges, ``map_gamma_edges (m+1,)`` rad.
@@ -75,7 +79,7 @@ class PreviewData:
     ghost_kappa: F64
     line: I64
     cl_text: tuple[str, ...]
-    clearance: F64 | None
+    clearance: PoseClearance | None
     solids: tuple[Solid, ...]
     static_solids: tuple[Solid, ...]
     map_kappa: NDArray[np.float32]
@@ -113,16 +117,13 @@ def shown_points(n: int, keep: I64, max_shown: int = MAX_SHOWN) -> I64:
 
 
 def reconfiguration_points(plan: Plan) -> I64:
-    """Segment starts where the robot reconfigures: the IK branch changes, or γ jumps by more than
-    the continuity bound ``dgamma_max`` from the previous point (the arm turns over in the air)."""
-    starts = plan.segment_starts()
-    starts = starts[starts > 0]
-    if starts.size == 0:
-        return starts
-    branch = np.asarray(plan.branch)
-    jump = np.abs((plan.gamma[starts] - plan.gamma[starts - 1] + np.pi) % (2 * np.pi) - np.pi)
-    moved = (branch[starts] != branch[starts - 1]) | (jump > plan.cell.constraints.dgamma_max + 1e-9)
-    return starts[moved]
+    """The points where the robot reconfigures, ``(R,)`` indices: the plan's ``reconfigure``
+    transitions (``Plan.transitions``), each at motion ``before − 1``, where its retract leaves the
+    path and its approach comes back to it (the γ map marks the same points); the next point starts
+    the new segment."""
+    n = len(plan)
+    return np.array(sorted({t.before - 1 for t in plan.transitions
+                            if t.reason == "reconfigure" and 0 < t.before <= n}), dtype=np.int64)
 
 
 def source_line_texts(source_text: str | None, lines: I64) -> tuple[str, ...]:
@@ -178,7 +179,7 @@ def preview_data(
     source_text: str | None = None,
     solids: Sequence[Solid] | None = None,
     static_solids: Sequence[Solid] = (),
-    clearance: Callable[[F64], F64] | None = None,
+    clearance: Callable[[F64], PoseClearance] | None = None,
     max_shown: int = MAX_SHOWN,
 ) -> PreviewData:
     """The page's content for ``plan``.
@@ -186,8 +187,8 @@ def preview_data(
     ``source_text``: the CL file's text, for the CL line of each point. ``solids``: the robot and
     spindle (default: :func:`default_solids`); ``static_solids``: the cell's obstacles and part.
     ``clearance``: when a collision model is given, the function of joint values ``(K, 6)`` rad to
-    the smallest distance ``(K,)`` m of robot and tool to the obstacles; it is asked for the shown
-    points only (NaN where the plan has no pose).
+    the distance of robot and tool to each obstacle (``PoseClearance``); it is asked for the shown
+    points that have a pose only (NaN for the others).
     """
     n = len(plan)
     if n == 0:
@@ -215,9 +216,10 @@ def preview_data(
     if clearance is not None:
         q_shown = q[shown]
         ok = np.all(np.isfinite(q_shown), axis=1)
-        shown_clearance = np.full(shown.shape[0], np.nan)
-        if ok.any():
-            shown_clearance[ok] = np.asarray(clearance(q_shown[ok]), dtype=np.float64).reshape(-1)
+        got = clearance(q_shown[ok] if ok.any() else np.zeros((0, 6)))
+        if len(got) != int(ok.sum()):
+            raise ValueError(f"the clearance query gave {len(got)} poses for {int(ok.sum())}")
+        shown_clearance = got.take(ok, shown.shape[0])
     lines = np.asarray(plan.toolpath.line, dtype=np.int64)[shown]
     return PreviewData(
         title=_title(plan),

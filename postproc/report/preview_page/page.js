@@ -24,7 +24,8 @@
   var qDeg = arr(D.q_deg), ghostQDeg = arr(D.ghost_q_deg);
   var gammaDeg = arr(D.gamma_deg), ghostGammaDeg = arr(D.ghost_gamma_deg);
   var kShown = arr(D.kappa), ghostKappa = arr(D.ghost_kappa), lines = arr(D.line);
-  var clearance = D.clearance_mm ? arr(D.clearance_mm) : null;
+  var clr = D.clearance ? { mm: arr(D.clearance.mm), part: arr(D.clearance.part), n: D.clearance.obstacles.length,
+    exact: D.clearance.exact_below_mm } : null;
   var nJ = D.joint_names.length;
 
   // ---- the path, coloured by κ (every point) ----
@@ -305,6 +306,31 @@
     if (lo > 0 && Math.abs(shown[lo - 1] - p) <= Math.abs(shown[lo] - p)) lo -= 1;
     return lo;
   }
+  // The shown pose's clearance to each obstacle, nearest first, with the part of robot or tool
+  // nearest to it: "clearance 12.3 mm: spindle body to fixture · part 23.8 mm (cutter) · table ≥ 61.0 mm".
+  // A value at or above the query's exact range is a lower bound (≥), its nearest part unknown.
+  function clearanceText(s) {
+    if (!clr) return "clearance: no obstacles in this cell";
+    var items = [];
+    for (var j = 0; j < clr.n; j++) {
+      var v = clr.mm[s * clr.n + j], p = clr.part[s * clr.n + j];
+      if (isNaN(v)) continue;
+      var bound = clr.exact !== null && v >= clr.exact;
+      items.push({ v: v, bound: bound, obstacle: D.clearance.obstacles[j],
+        part: p >= 0 && !bound ? D.clearance.parts[p] : null });
+    }
+    if (!items.length) return clr.n ? "clearance: no pose at this point" : "clearance: no obstacles in this cell";
+    items.sort(function (a, b) { return a.v - b.v; });
+    function mm(it) { return (it.bound ? "≥ " : "") + fmt(isFinite(it.v) ? it.v : clr.exact, 1) + " mm"; }
+    var f = items[0], out;
+    if (f.v <= 0) out = "collision: " + (f.part ? f.part + " in " : "") + f.obstacle + ", " + fmt(-f.v, 1) + " mm deep";
+    else out = "clearance " + mm(f) + ": " + (f.part ? f.part + " to " : "") + f.obstacle;
+    for (var i = 1; i < items.length; i++) {
+      var it = items[i], part = it.part ? " (" + it.part + ")" : "";
+      out += " · " + it.obstacle + (it.v <= 0 ? ": collision, " + fmt(-it.v, 1) + " mm deep" : " " + mm(it)) + part;
+    }
+    return out;
+  }
   function text(s) {
     var p = shown[s];
     byId("where").textContent = "point " + thousands(p + 1) + " of " + thousands(N) + " · line " + lines[s] +
@@ -316,8 +342,7 @@
       cells["q" + j][0].textContent = fmt(qDeg[s * nJ + j], 3);
       cells["q" + j][1].textContent = fmt(ghostQDeg[s * nJ + j], 3);
     }
-    byId("clearance").textContent = clearance ? "clearance " + fmt(clearance[s], 1) + " mm" :
-      "clearance: no obstacles in this cell";
+    byId("clearance").textContent = clearanceText(s);
     byId("slider-label").textContent = "point " + thousands(p + 1) + " (" + (s + 1) + " / " + thousands(K) + ")";
   }
   // The current point on the γ map: an overlay over the plot area (a relayout of shapes would
