@@ -8,6 +8,8 @@
     ├── CellError                 a cell file or robot description is invalid (file and key path)
     ├── RobotModelError           a user URDF is not a 6R ortho-parallel arm with a spherical wrist
     ├── UnreachableError          no feasible plan: the CL points, their source lines and reasons
+    ├── PlacementError            ``postproc place`` found no placement within the bounds that makes
+    │                             the path feasible: the best one, and which bound binds
     ├── UnsafeMotionError         the motion checker refuses the program: the move, its CL line and
     │                             the distances (off the CL path, into the keep-out volume)
     ├── ResourceError             the run would need more memory than the machine has (refused
@@ -108,6 +110,7 @@ class UnreachableError(PostprocError):
 
     ``plan``, when the optimiser could evaluate the path, is an infeasible ``Plan`` (NaN γ, q and κ,
     the γ map with its reason codes), so that the CLI can still draw where the path fails.
+    ``hint``: where the path lies in the robot base and what to do (appended to the message).
     """
 
     def __init__(
@@ -117,11 +120,13 @@ class UnreachableError(PostprocError):
         file: str = "",
         shown: int = 5,
         plan: Any = None,
+        hint: str = "",
     ) -> None:
         self.points = tuple(points)
         self.total = total
         self.file = file
         self.plan = plan
+        self.hint = hint
         first = "; ".join(
             f"point {p.index + 1} (line {p.line}): {p.reason}" for p in self.points[:shown]
         )
@@ -129,7 +134,13 @@ class UnreachableError(PostprocError):
         prefix = f"{file}: " if file else ""
         noun = "point" if total == 1 else "points"
         count = f"{total:,}".replace(",", " ")
-        super().__init__(f"{prefix}{count} {noun} infeasible; first: {first}{more}")
+        tail = f"; {hint}" if hint else ""
+        super().__init__(f"{prefix}{count} {noun} infeasible; first: {first}{more}{tail}")
+
+
+class PlacementError(PostprocError):
+    """No placement within the cell's ``[placement]`` bounds makes the path feasible (or none that
+    the search found passes a full run): says how close the best came and which bound binds."""
 
 
 class UnsafeMotionError(PostprocError):
