@@ -164,6 +164,7 @@ def test_clearance_text_says_no_obstacles_in_a_cell_without_them(browser_page):
     page, _, _ = browser_page
     page.evaluate("window.postprocPreview.show(0)")
     assert page.text_content("#clearance") == "clearance: no obstacles in this cell"
+    assert page.text_content("#ghost-clearance") == ""
 
 
 def _expected_clearance(c, s: int) -> str:
@@ -198,8 +199,9 @@ def test_clearance_text_names_the_nearest_part_and_obstacle(browser_page, tmp_pa
     plan = optimise(read_toolpath(SAMPLE), cell)
     path = tmp_path / "fixture.html"
     write_preview(plan, path, source_text=SAMPLE.read_text())
-    c = preview_data(plan, clearance=clearance_function(plan)).clearance
-    assert c is not None and set(c.obstacles) == {"table", "part", "fixture"}
+    data = preview_data(plan, clearance=clearance_function(plan))
+    c, g = data.clearance, data.ghost_clearance
+    assert c is not None and g is not None and set(c.obstacles) == {"table", "part", "fixture"}
     lowest = int(np.argmin(c.smallest()))
     picks = sorted({0, lowest, len(c) // 2, len(c) - 1})
     page = browser_page[0].context.new_page()  # a second page in the same offline browser
@@ -209,5 +211,10 @@ def test_clearance_text_names_the_nearest_part_and_obstacle(browser_page, tmp_pa
         for s in picks:
             page.evaluate("k => window.postprocPreview.show(k)", s)
             assert page.text_content("#clearance") == _expected_clearance(c, s)
+            ghost = page.text_content("#ghost-clearance")
+            if np.isnan(g.clearance[s]).all():
+                assert ghost == "ghost: clearance: no pose at this point"
+            else:
+                assert ghost == "ghost: " + _expected_clearance(g, s)
     finally:
         page.close()

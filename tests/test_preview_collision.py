@@ -107,3 +107,11 @@ def test_page_clearance_is_the_collision_query_at_the_shown_poses(cell):
     j = np.argmin(c.clearance, axis=1)
     assert np.array_equal(j[near], whole.obstacle[near])
     assert np.array_equal(c.part[np.arange(len(j)), j][near], whole.part[near])
+    # the ghost (minimum joint motion) at the same points, by the same query
+    g = data.ghost_clearance
+    ghost_q = plan.baselines["min_motion"].q[data.shown]
+    has_pose = np.isfinite(ghost_q).all(axis=1)
+    assert g is not None and g.obstacles == c.obstacles and has_pose.any()
+    for j, per in enumerate(clearance_by_obstacle(model, ghost_q[has_pose])):
+        assert np.allclose(g.clearance[has_pose, j], per.clearance)
+    assert np.isnan(g.clearance[~has_pose]).all()

@@ -203,8 +203,11 @@ def test_clearance_is_asked_for_the_shown_poses_and_shown_in_mm(plan, plotly):
         return PoseClearance(h[:, None], np.zeros((len(q), 1), np.int16), ("floor",), ("flange",), np.inf)
 
     data = preview_data(plan, clearance=flange_height)
-    (q,) = asked
+    q, ghost_q = asked  # the plan's shown poses, then the ghost's that exist
     assert np.array_equal(q, plan.q[data.shown])
+    ghost = plan.baselines["min_motion"].q[data.shown]
+    has_pose = np.isfinite(ghost).all(axis=1)
+    assert np.array_equal(ghost_q, ghost[has_pose])
     payload = read_payload(render_page(data))
     expected = 1e3 * kinematics.fk(robot, plan.q[data.shown])[:, 2, 3]
     assert np.allclose(decode_array(payload["clearance_mm"]), expected)
@@ -212,7 +215,11 @@ def test_clearance_is_asked_for_the_shown_poses_and_shown_in_mm(plan, plotly):
     assert c["obstacles"] == ["floor"] and c["parts"] == ["flange"] and c["exact_below_mm"] is None
     assert np.allclose(decode_array(c["mm"]), expected[:, None])
     assert (decode_array(c["part"]) == 0).all()
-    assert read_payload(render_page(preview_data(plan)))["clearance_mm"] is None
+    g = decode_array(payload["ghost_clearance"]["mm"])[:, 0]
+    assert np.allclose(g[has_pose], 1e3 * kinematics.fk(robot, ghost[has_pose])[:, 2, 3])
+    assert np.isnan(g[~has_pose]).all()
+    bare = read_payload(render_page(preview_data(plan)))
+    assert bare["clearance_mm"] is None and bare["clearance"] is None and bare["ghost_clearance"] is None
 
 
 def test_path_in_base_follows_each_operations_frame(plan):

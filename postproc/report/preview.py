@@ -133,6 +133,7 @@ def payload(data: PreviewData) -> dict[str, Any]:
         "cl_text": list(data.cl_text),
         "clearance_mm": None if data.clearance is None else _b64(data.clearance.smallest() * 1e3, "f8"),
         "clearance": None if data.clearance is None else _clearance(data.clearance),
+        "ghost_clearance": None if data.ghost_clearance is None else _clearance(data.ghost_clearance),
         "solids": [_solid(s) for s in data.solids],
         "static_solids": [_solid(s) for s in data.static_solids],
         "bounds": _bounds(data),

@@ -51,8 +51,8 @@ class PreviewData:
     link frames of the plan (``postproc.robot.links.FRAME_NAMES``) and ``ghost_frames`` those of the
     ghost baseline (NaN where it has no feasible pose); ``q``/``ghost_q (K, 6)`` rad axis values,
     ``gamma``/``ghost_gamma (K,)`` rad, ``kappa``/``ghost_kappa (K,)`` N/µm, ``line (K,)`` source
-    lines and ``cl_text`` their text; ``clearance`` the shown poses' clearance to each obstacle and
-    the part nearest to it, or None without a collision model.
+    lines and ``cl_text`` their text; ``clearance`` / ``ghost_clearance`` the shown poses' clearance
+    to each obstacle and the part nearest to it, or None without a collision model (or ghost).
     ``solids`` move with their frame, ``static_solids`` stay in the base frame. The γ map:
     ``map_kappa (n, m)`` float32, ``map_reason (n, m)`` uint8 reason codes, ``map_point_edges
     (n+1,)`` point index edges, ``map_gamma_edges (m+1,)`` rad.
@@ -80,6 +80,7 @@ class PreviewData:
     line: I64
     cl_text: tuple[str, ...]
     clearance: PoseClearance | None
+    ghost_clearance: PoseClearance | None
     solids: tuple[Solid, ...]
     static_solids: tuple[Solid, ...]
     map_kappa: NDArray[np.float32]
@@ -173,6 +174,15 @@ def default_solids(plan: Plan) -> tuple[Solid, ...]:
     return arm + tool
 
 
+def _clearance_at(clearance: Callable[[F64], PoseClearance], q: F64) -> PoseClearance:
+    """``clearance`` asked for the poses of ``q (K, 6)`` rad that exist (NaN rows: no pose)."""
+    ok = np.all(np.isfinite(q), axis=1)
+    got = clearance(q[ok])
+    if len(got) != int(ok.sum()):
+        raise ValueError(f"the clearance query gave {len(got)} poses for {int(ok.sum())}")
+    return got.take(ok, q.shape[0])
+
+
 def preview_data(
     plan: Plan,
     *,
@@ -188,7 +198,7 @@ def preview_data(
     spindle (default: :func:`default_solids`); ``static_solids``: the cell's obstacles and part.
     ``clearance``: when a collision model is given, the function of joint values ``(K, 6)`` rad to
     the distance of robot and tool to each obstacle (``PoseClearance``); it is asked for the shown
-    points that have a pose only (NaN for the others).
+    poses of the plan and of the ghost that exist (NaN for the others).
     """
     n = len(plan)
     if n == 0:
@@ -212,14 +222,11 @@ def preview_data(
     grid = np.asarray(plan.gamma_grid, dtype=np.float64)
     step = float(np.median(np.diff(grid))) if grid.shape[0] > 1 else 2 * np.pi
     gamma_edges = grid[0] - step / 2 + step * ge.astype(np.float64)
-    shown_clearance = None
+    shown_clearance = ghost_clearance = None
     if clearance is not None:
-        q_shown = q[shown]
-        ok = np.all(np.isfinite(q_shown), axis=1)
-        got = clearance(q_shown[ok] if ok.any() else np.zeros((0, 6)))
-        if len(got) != int(ok.sum()):
-            raise ValueError(f"the clearance query gave {len(got)} poses for {int(ok.sum())}")
-        shown_clearance = got.take(ok, shown.shape[0])
+        shown_clearance = _clearance_at(clearance, q[shown])
+        if ghost is not None:
+            ghost_clearance = _clearance_at(clearance, ghost_q[shown])
     lines = np.asarray(plan.toolpath.line, dtype=np.int64)[shown]
     return PreviewData(
         title=_title(plan),
@@ -244,6 +251,7 @@ def preview_data(
         line=lines,
         cl_text=source_line_texts(source_text, lines),
         clearance=shown_clearance,
+        ghost_clearance=ghost_clearance,
         solids=tuple(solids) if solids is not None else default_solids(plan),
         static_solids=tuple(static_solids),
         map_kappa=kappa_map,

@@ -24,8 +24,11 @@
   var qDeg = arr(D.q_deg), ghostQDeg = arr(D.ghost_q_deg);
   var gammaDeg = arr(D.gamma_deg), ghostGammaDeg = arr(D.ghost_gamma_deg);
   var kShown = arr(D.kappa), ghostKappa = arr(D.ghost_kappa), lines = arr(D.line);
-  var clr = D.clearance ? { mm: arr(D.clearance.mm), part: arr(D.clearance.part), n: D.clearance.obstacles.length,
-    exact: D.clearance.exact_below_mm } : null;
+  function clearanceOf(e) {
+    return e ? { mm: arr(e.mm), part: arr(e.part), n: e.obstacles.length, obstacles: e.obstacles, parts: e.parts,
+      exact: e.exact_below_mm } : null;
+  }
+  var clr = clearanceOf(D.clearance), ghostClr = clearanceOf(D.ghost_clearance);
   var nJ = D.joint_names.length;
 
   // ---- the path, coloured by κ (every point) ----
@@ -309,15 +312,14 @@
   // The shown pose's clearance to each obstacle, nearest first, with the part of robot or tool
   // nearest to it: "clearance 12.3 mm: spindle body to fixture · part 23.8 mm (cutter) · table ≥ 61.0 mm".
   // A value at or above the query's exact range is a lower bound (≥), its nearest part unknown.
-  function clearanceText(s) {
+  function clearanceText(clr, s) {
     if (!clr) return "clearance: no obstacles in this cell";
     var items = [];
     for (var j = 0; j < clr.n; j++) {
       var v = clr.mm[s * clr.n + j], p = clr.part[s * clr.n + j];
       if (isNaN(v)) continue;
       var bound = clr.exact !== null && v >= clr.exact;
-      items.push({ v: v, bound: bound, obstacle: D.clearance.obstacles[j],
-        part: p >= 0 && !bound ? D.clearance.parts[p] : null });
+      items.push({ v: v, bound: bound, obstacle: clr.obstacles[j], part: p >= 0 && !bound ? clr.parts[p] : null });
     }
     if (!items.length) return clr.n ? "clearance: no pose at this point" : "clearance: no obstacles in this cell";
     items.sort(function (a, b) { return a.v - b.v; });
@@ -342,7 +344,8 @@
       cells["q" + j][0].textContent = fmt(qDeg[s * nJ + j], 3);
       cells["q" + j][1].textContent = fmt(ghostQDeg[s * nJ + j], 3);
     }
-    byId("clearance").textContent = clearanceText(s);
+    byId("clearance").textContent = clearanceText(clr, s);
+    byId("ghost-clearance").textContent = ghostClr ? "ghost: " + clearanceText(ghostClr, s) : "";
     byId("slider-label").textContent = "point " + thousands(p + 1) + " (" + (s + 1) + " / " + thousands(K) + ")";
   }
   // The current point on the γ map: an overlay over the plot area (a relayout of shapes would
