@@ -86,7 +86,13 @@ def regenerate(case: Path) -> Path:
 
 
 def main(argv: list[str]) -> None:
+    if any(a.startswith("-") for a in argv):  # no options: --help must not start regenerating
+        print(__doc__)
+        raise SystemExit(0 if argv in (["-h"], ["--help"]) else 2)
     cases = [HERE / f"{n.removesuffix('.cls')}.cls" for n in argv] if argv else sorted(HERE.glob("*.cls"))
+    missing = [c.name for c in cases if not c.is_file()]
+    if missing:
+        raise SystemExit(f"regen_toolpath_goldens: no such case in tests/cases: {', '.join(missing)}")
     for case in cases:
         print(f"wrote {regenerate(case)}")
 
