@@ -34,7 +34,8 @@ from postproc.collision.block import check_block
 from postproc.collision.model import cutter_from_toolpath, prepare
 from postproc.collision.query import check_joints
 from postproc.optimise.plan import Reason
-from postproc.optimise.search import _Optimiser, optimise
+from postproc.optimise.problem import Problem, build_problem
+from postproc.optimise.search import optimise
 from postproc.robot.cell import load_cell
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -42,8 +43,8 @@ sys.path.insert(0, str(ROOT / "bench"))
 sys.path.insert(0, str(ROOT / "samples"))
 
 
-def blocks_of(opt: _Optimiser) -> list[tuple[int, int]]:
-    return list(opt._blocks())
+def blocks_of(problem: Problem) -> list[tuple[int, int]]:
+    return list(problem.blocks())
 
 
 def share(cell_path: Path, cls: Path, limit: int | None) -> dict[str, object]:
@@ -52,22 +53,19 @@ def share(cell_path: Path, cls: Path, limit: int | None) -> dict[str, object]:
     t0 = time.perf_counter()
     model = prepare(cell, cutter_from_toolpath(tp))
     t_prep = time.perf_counter() - t0
-    opt = _Optimiser(tp, cell, None, None, None, None)
-    opt.prepare()
-    M = opt.M
-    opt.cos_sin = np.stack([np.ones(M), np.cos(opt.grid), np.sin(opt.grid)])
+    problem = build_problem(tp, cell)
     n_feas = n_coll = 0
     cells_feas = cells_all = 0
     by_obj: dict[str, int] = {}
     by_part: dict[str, int] = {}
     t_eval = t_col = 0.0
     point_share = []
-    blocks = blocks_of(opt)[:limit] if limit else blocks_of(opt)
+    blocks = blocks_of(problem)[:limit] if limit else blocks_of(problem)
     for lo, hi in blocks:
         t0 = time.perf_counter()
-        opt._kernel(lo, hi)  # the optimiser's own evaluation of the block (for the time ratio)
+        problem.evaluate_block(lo, hi)  # the optimiser's own evaluation of the block (for the time ratio)
         t1 = time.perf_counter()
-        q, reason = opt._ik(lo, hi)
+        q, reason = problem.ik(lo, hi)
         chk = reason == Reason.FEASIBLE
         t2 = time.perf_counter()
         res = check_block(model, q, chk)
@@ -213,15 +211,13 @@ def bench_20k(n: int) -> dict[str, object]:
     t0 = time.perf_counter()
     optimise(tp, plain)
     t_opt = time.perf_counter() - t0
-    opt = _Optimiser(tp, plain, None, None, None, None)
-    opt.prepare()
-    M = opt.M
-    opt.cos_sin = np.stack([np.ones(M), np.cos(opt.grid), np.sin(opt.grid)])
+    problem = build_problem(tp, plain)
+    M = problem.M
     t_col = t_ik = 0.0
     n_chk = n_coll = 0
-    for lo, hi in blocks_of(opt):
+    for lo, hi in blocks_of(problem):
         t0 = time.perf_counter()
-        q, reason = opt._ik(lo, hi)
+        q, reason = problem.ik(lo, hi)
         t1 = time.perf_counter()
         chk = reason == Reason.FEASIBLE
         res = check_block(model, q, chk)

@@ -30,8 +30,10 @@ import numpy as np
 
 from postproc.cl.toolpath import FEED, RAPID, Operation, ToolPath
 from postproc.optimise import kernel
+from postproc.optimise.evaluate import evaluate
 from postproc.optimise.plan import Plan, Reason
-from postproc.optimise.search import _Optimiser, gamma_grid, optimise
+from postproc.optimise.problem import build_problem, gamma_grid
+from postproc.optimise.search import optimise
 from postproc.robot.model import Cell
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -117,8 +119,6 @@ def naive_rate(cell: Cell, tp: ToolPath, n_poses: int) -> tuple[float, int]:
     frame = pin.Frame("tcp", model.frames[fid].parentJoint, fid, placement, pin.FrameType.OP_FRAME)
     tcp = model.addFrame(frame)
     data = model.createData()
-    opt = _Optimiser(tp, cell, None, None, None, None)
-    opt.tp = tp
     M = gamma_grid(cell.gamma_step).size
     rng = np.random.default_rng(1)
     z = -tp.axis
@@ -167,12 +167,14 @@ def kernel_rate(cell: Cell, tp: ToolPath, n_points: int) -> dict[str, float]:
         feed=tp.feed[:sub],
         op=tp.op[:sub],
     )
-    opt = _Optimiser(small, cell, None, None, None, None)
+    from postproc.optimise import search
+
     t0, c0 = time.perf_counter(), time.process_time()
-    opt.run_until_evaluated()
+    problem = build_problem(small, cell, threads=search.THREADS)
+    store = evaluate(problem)
     dt, cpu = time.perf_counter() - t0, time.process_time() - c0
-    cands = 8 * sub * opt.M
-    feas = float(np.mean(opt.store.reason == Reason.FEASIBLE))
+    cands = 8 * sub * problem.M
+    feas = float(np.mean(store.reason == Reason.FEASIBLE))
     return {"candidates": cands, "seconds": dt, "cpu": cpu, "rate": cands / dt, "feasible_fraction": feas}
 
 

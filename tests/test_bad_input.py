@@ -92,7 +92,9 @@ def test_a_run_that_would_not_fit_in_memory_is_refused_before_it_allocates(
     def no_store(*args: object, **kwargs: object) -> None:
         raise AssertionError("the candidate store was allocated")
 
-    monkeypatch.setattr(search, "CandidateStore", no_store)
+    from postproc.optimise import evaluate
+
+    monkeypatch.setattr(evaluate, "CandidateStore", no_store)
     sample = ROOT / "samples" / "nx_variable_contour.cls"  # 10 546 motions
     code, err = run([str(sample), "--gamma-step", "0.05", "-o", f"{tmp_path}/out/", "-q"], capsys)
     assert code == 1

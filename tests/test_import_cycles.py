@@ -1,8 +1,7 @@
-"""No import circles among the package's modules (``scripts/check_imports.py``), except the known
-ones listed here, which the optimiser's stage pipeline (issue 14, phase 2) removes.
+"""No import circles among the package's modules (``scripts/check_imports.py``): none is allowed.
 
-The list may only shrink: a new cycle fails, and so does a listed cycle that no longer exists (then
-delete it from the list). Type-only imports (under ``TYPE_CHECKING``) count, as the script explains.
+Type-only imports (under ``TYPE_CHECKING``) count, as the script explains; a new cycle fails with
+the modules that form it.
 """
 
 from __future__ import annotations
@@ -15,24 +14,6 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "check_imports.py"
 
-#: The helper modules of ``optimise.search`` (assemble, baselines, choose, failure, safe, turns)
-#: take the running ``_Optimiser`` (a type-only import back into search) and search calls into
-#: them. All of them are removed by the stage pipeline (issue 14, phase 2); ``safe`` came with the
-#: safe-motion work (issue 11) in the same pattern.
-KNOWN_CYCLES: frozenset[tuple[str, ...]] = frozenset(
-    {
-        ("postproc.optimise.assemble", "postproc.optimise.search"),
-        ("postproc.optimise.assemble", "postproc.optimise.search", "postproc.optimise.failure"),
-        ("postproc.optimise.assemble", "postproc.optimise.search", "postproc.optimise.safe"),
-        ("postproc.optimise.baselines", "postproc.optimise.search"),
-        ("postproc.optimise.choose", "postproc.optimise.search"),
-        ("postproc.optimise.choose", "postproc.optimise.search", "postproc.optimise.safe"),
-        ("postproc.optimise.failure", "postproc.optimise.search"),
-        ("postproc.optimise.safe", "postproc.optimise.search"),
-        ("postproc.optimise.search", "postproc.optimise.turns"),
-    }
-)
-
 
 def cycles(*options: str) -> set[tuple[str, ...]]:
     out = subprocess.run(
@@ -44,12 +25,9 @@ def cycles(*options: str) -> set[tuple[str, ...]]:
     return found
 
 
-def test_no_import_cycles_beyond_the_known_ones():
+def test_the_package_has_no_import_cycle():
     found = cycles()
-    new = found - KNOWN_CYCLES
-    gone = KNOWN_CYCLES - found
-    assert not new, f"new import cycles: {sorted(new)}"
-    assert not gone, f"these import cycles are gone, delete them from KNOWN_CYCLES: {sorted(gone)}"
+    assert not found, "import cycles: " + "; ".join(" -> ".join((*c, c[0])) for c in sorted(found))
 
 
 def test_runtime_imports_alone_have_no_cycle():

@@ -228,20 +228,21 @@ def test_flipped_wrist_shares_masks_only_where_they_are_equal():
     """The optimiser copies the no-flip branch's transition masks to the flipped twin; compare
     with masks computed from the flipped joint values themselves."""
     from postproc.optimise import dp
-    from postproc.optimise.search import _Optimiser
+    from postproc.optimise.evaluate import evaluate
+    from postproc.optimise.problem import build_problem
 
-    opt = _Optimiser(wavy_path(n=40), make_cell(), None, None, None, None)
-    opt.run_until_evaluated()
-    q, _ = opt._ik(0, 40)
+    problem = build_problem(wavy_path(n=40), make_cell())
+    store = evaluate(problem)
+    q, _ = problem.ik(0, 40)
     for arm in range(4):
         b = 2 * arm + 1
-        if np.isnan(opt.store.kappa(b)).all():
+        if np.isnan(store.kappa(b)).all():
             continue
         prev = np.concatenate([q[b, :, :1], q[b, :, :-1]], axis=1)
-        own = dp.step_masks(prev, q[b], opt.lim[:40], opt.kp.wide, opt.D)
-        feas = ~np.isnan(opt.store.kappa(b))
+        own = dp.step_masks(prev, q[b], problem.lim[:40], problem.kp.wide, problem.D)
+        feas = ~np.isnan(store.kappa(b))
         both = feas & np.roll(feas, 1, axis=0)
-        np.testing.assert_array_equal(own[1:][both[1:]], opt.store.masks(b, 1, 40)[both[1:]])
+        np.testing.assert_array_equal(own[1:][both[1:]], store.masks(b, 1, 40)[both[1:]])
 
 
 @pytest.mark.parametrize("index", ["tcp", "guo", "axial", "feed", "normal", "force", "direction"])
@@ -282,20 +283,21 @@ def test_whole_path_optimum_equals_brute_force_on_a_coarse_grid():
     sequence on the plan's branch with the optimiser's own feasibility and joint-step rules."""
     import itertools
 
-    from postproc.optimise.search import _Optimiser
+    from postproc.optimise.choose import PENALTY
+    from postproc.optimise.evaluate import evaluate
+    from postproc.optimise.problem import build_problem
 
     cell = make_cell(constraints=Constraints(dgamma_max=np.deg2rad(60.0)))
     tp = wavy_path(n=4, feed=0.3 / 60)
     plan = optimise(tp, cell, gamma_step=np.deg2rad(30.0))
-    opt = _Optimiser(tp, cell, None, None, np.deg2rad(30.0), None)
-    opt.run_until_evaluated()
+    problem = build_problem(tp, cell, gamma_step=np.deg2rad(30.0))
+    store = evaluate(problem)
     b = int(plan.branch[0])
-    kap = opt.store.kappa(b)
-    masks = opt.store.masks(b)
-    M, D = opt.M, opt.D
-    from postproc.optimise.search import PENALTY
+    kap = store.kappa(b)
+    masks = store.masks(b)
+    M, D = problem.M, problem.D
 
-    pen = PENALTY * opt.store.kappa_scale()
+    pen = PENALTY * store.kappa_scale()
 
     def score(seq):
         moves = sum(abs((seq[j - 1] - seq[j] + M // 2) % M - M // 2) for j in range(1, 4))

@@ -1,7 +1,8 @@
-"""Choosing the plan on the candidate store: the exact programme of every segment for every live
-IK branch (``dp``), the branch policy of ``search`` (one branch for the whole path, or per segment
-with ``constraints.allow_branch_change``), then the final γ path per segment with the wind-up seam
-of ``turns``.
+"""The third and fourth stages of ``optimise`` (docs/method.md §5.4): ``choose`` solves the exact
+programme of every segment for every live IK branch (``dp``) and applies the branch policy (one
+branch for the whole path, or per segment with ``constraints.allow_branch_change``), returning a
+``Choice``; ``final_paths`` gives the chosen branch's γ path per segment, with the wind-up seam of
+``turns``, as ``FinalPaths``.
 
 Segments are the dynamic programme's ranges (``frames.dp_ranges``): two neighbours either are
 disjoint (a hard break: the tool leaves through the clear height) or share one point, the
@@ -11,17 +12,17 @@ departure state, γ free): the final γ per point is the arrival, the departures
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from postproc.errors import InfeasiblePoint, UnreachableError
-from postproc.optimise import dp
-
-if TYPE_CHECKING:
-    from postproc.optimise.search import _Optimiser
+from postproc.optimise import dp, failure, turns
+from postproc.optimise.problem import Problem, Progress, Timings, report
+from postproc.optimise.store import CandidateStore
 
 PENALTY = 1e-4  # |Δγ| penalty per grid step, as a fraction of the median feasible κ
 
@@ -29,22 +30,60 @@ PENALTY = 1e-4  # |Δγ| penalty per grid step, as a fraction of the median feas
 Solved = dict[tuple[int, int, int], tuple[float, NDArray[np.int64] | None, NDArray[np.bool_] | None]]
 
 
-def choose(opt: _Optimiser, segs: list[tuple[int, int]], solved: Solved | None = None) -> dict[str, object]:
+@dataclass(frozen=True)
+class Choice:
+    """The branch per programme segment: ``segs`` the segments (``frames.dp_ranges``), ``branch
+    (S,)``, ``tau`` the plan's worst κ for ``maxmin`` (else None), ``penalty`` the |Δγ| penalty per
+    grid step, and for ``sum`` the optimal γ path ``(L,)`` and the reachable γ ``(L, M)`` of every
+    solved ``(segment, branch)`` (``paths``, ``reach``; empty for ``maxmin``)."""
+
+    segs: tuple[tuple[int, int], ...]
+    branch: NDArray[np.int64]
+    tau: float | None
+    penalty: float
+    paths: Mapping[tuple[int, int], NDArray[np.int64]]
+    reach: Mapping[tuple[int, int], NDArray[np.bool_]]
+
+
+@dataclass(frozen=True)
+class FinalPaths:
+    """The chosen branch's γ path ``path (N,)`` (grid indices; the arrival at a reconfiguration
+    point), the γ reachable along it ``reach (N, M)``, each segment's first grid index ``first
+    (S,)`` (the departure at a reconfiguration point) and the warnings of the wind-up seams."""
+
+    path: NDArray[np.int64]
+    reach: NDArray[np.bool_]
+    first: NDArray[np.int64]
+    warnings: tuple[str, ...]
+
+
+def choose(
+    problem: Problem,
+    store: CandidateStore,
+    segs: list[tuple[int, int]],
+    solved: Solved | None = None,
+    *,
+    warnings: tuple[str, ...] = (),
+    timings: Timings | None = None,
+    progress: Progress | None = None,
+) -> Choice:
     """Solve every segment ``segs`` (the programme's ranges) for every live branch (the distinct
     ones only: a wrist twin with the same feasibility and masks has the same optimum), then pick
-    the branch per segment or for the whole path. Returns ``{"segs", "branch" (S,), "tau"}`` (tau:
-    the plan's worst κ for ``maxmin``). ``solved``: results of earlier calls by ``(lo, hi, branch)``,
-    reused and added to (the safe-motion rounds solve mostly the same segments again)."""
+    the branch per segment or for the whole path. ``solved``: results of earlier calls by ``(lo,
+    hi, branch)``, reused and added to (the safe-motion rounds solve mostly the same segments
+    again). Raises ``UnreachableError`` (with ``warnings`` in its failure plan) when no branch
+    serves."""
+    timings = Timings() if timings is None else timings
     t0 = time.perf_counter()
-    st = opt.store
-    opt.penalty = PENALTY * st.kappa_scale()
+    st = store
+    penalty = PENALTY * st.kappa_scale()
     alive = st.alive()  # (8,)
     S_ = len(segs)
     values = np.full((8, S_), -np.inf)
     bott = np.full((8, S_), -np.inf)
     ab = np.flatnonzero(alive)
-    opt._paths = {}
-    opt._reach = {}
+    paths: dict[tuple[int, int], NDArray[np.int64]] = {}
+    reaches: dict[tuple[int, int], NDArray[np.bool_]] = {}
 
     # a branch whose feasibility and masks equal its wrist twin's on a segment has the same
     # optimum (same κ): solve the distinct ones only
@@ -73,45 +112,46 @@ def choose(opt: _Optimiser, segs: list[tuple[int, int]], solved: Solved | None =
         part: list[tuple[int, int]],
     ) -> list[tuple[float, NDArray[np.int64] | None, NDArray[np.bool_] | None]]:
         data = [(st.kappa(b, *segs[si]), st.masks(b, *segs[si])) for si, b in part]
-        return dp.solve_many(data, opt.D, opt.penalty, opt.objective)
+        return dp.solve_many(data, problem.D, penalty, problem.objective)
 
-    opt._report("optimise", 0, S_)
+    report(progress, "optimise", 0, S_)
     # split the jobs over the worker threads (balanced by points)
+    threads = problem.threads
     order = sorted(range(len(jobs)), key=lambda i: segs[jobs[i][0]][1] - segs[jobs[i][0]][0])
-    parts = [[jobs[i] for i in order[w :: opt.threads]] for w in range(opt.threads)]
-    with ThreadPoolExecutor(max_workers=opt.threads) as pool:
+    parts = [[jobs[i] for i in order[w::threads]] for w in range(threads)]
+    with ThreadPoolExecutor(max_workers=threads) as pool:
         solved_now = list(zip(parts, pool.map(solve, parts), strict=True))
     for si, b in known:
         solved_now.append(([(si, b)], [memo[(*segs[si], b)]]))
     for part, results in solved_now:
         for (si, b), (v, pth, rch) in zip(part, results, strict=True):
             memo[(*segs[si], b)] = (v, pth, rch)
-            if opt.objective == "maxmin":
+            if problem.objective == "maxmin":
                 bott[b, si] = v
             else:
                 values[b, si] = v
                 assert pth is not None and rch is not None
-                opt._paths[si, b] = pth
-                opt._reach[si, b] = rch
+                paths[si, b] = pth
+                reaches[si, b] = rch
     for (si, b), t in same.items():
         bott[b, si], values[b, si] = bott[t, si], values[t, si]
-        if (si, t) in opt._paths:
-            opt._paths[si, b] = opt._paths[si, t]
-            opt._reach[si, b] = opt._reach[si, t]
-    opt._report("optimise", S_, S_)
-    score = bott if opt.objective == "maxmin" else values
-    if opt.cell.constraints.allow_branch_change:
+        if (si, t) in paths:
+            paths[si, b] = paths[si, t]
+            reaches[si, b] = reaches[si, t]
+    report(progress, "optimise", S_, S_)
+    score = bott if problem.objective == "maxmin" else values
+    if problem.cell.constraints.allow_branch_change:
         br = np.argmax(score, axis=0)  # (S,)
         ok = np.isfinite(score[br, np.arange(S_)])
         if not ok.all():
-            opt._tick("dp", t0)
-            opt._raise(segs, None)
+            timings.tick("dp", t0)
+            failure.raise_unreachable(problem, store, segs, warnings, timings.seconds)
     else:
-        total = score.min(axis=1) if opt.objective == "maxmin" else score.sum(axis=1)
+        total = score.min(axis=1) if problem.objective == "maxmin" else score.sum(axis=1)
         if not np.isfinite(total).any():
-            opt._tick("dp", t0)
-            opt._raise(segs, None)
-        if opt.objective == "maxmin":
+            timings.tick("dp", t0)
+            failure.raise_unreachable(problem, store, segs, warnings, timings.seconds)
+        if problem.objective == "maxmin":
             # tie on the worst value: the branch with the larger sum decides below
             best = total.max()
             cands = np.flatnonzero(total >= best)
@@ -129,7 +169,7 @@ def choose(opt: _Optimiser, segs: list[tuple[int, int]], solved: Solved | None =
                         vv, _ = dp.viterbi_sum(
                             st.kappa(b, lo, hi)[None],
                             st.masks(b, lo, hi)[None],
-                            opt.D,
+                            problem.D,
                             0.0,
                             floor=best,
                         )
@@ -138,25 +178,23 @@ def choose(opt: _Optimiser, segs: list[tuple[int, int]], solved: Solved | None =
                 br = np.full(S_, cands[int(np.argmax(sums))])
         else:
             br = np.full(S_, int(np.argmax(total)))
-    tau = float(bott[br, np.arange(S_)].min()) if opt.objective == "maxmin" else None
-    opt._tick("dp", t0)
-    return {"segs": segs, "branch": br, "tau": tau}
+    tau = float(bott[br, np.arange(S_)].min()) if problem.objective == "maxmin" else None
+    timings.tick("dp", t0)
+    return Choice(segs=tuple(segs), branch=br, tau=tau, penalty=penalty, paths=paths, reach=reaches)
 
 
-def final_paths(
-    opt: _Optimiser, choice: dict[str, object]
-) -> tuple[NDArray[np.int64], NDArray[np.bool_], NDArray[np.int64]]:
-    """The chosen branch's γ path ``(N,)`` (grid indices; the arrival at a reconfiguration point),
-    the γ reachable along it ``(N, M)`` and each segment's first grid index ``(S,)`` (the departure
-    at a reconfiguration point); a segment on which a wide joint would wind up is re-solved with
-    a seam."""
-    segs = choice["segs"]
-    br = choice["branch"]
-    tau = choice["tau"]
-    assert isinstance(segs, list) and isinstance(br, np.ndarray)
-    n = len(opt.tp)
+def final_paths(problem: Problem, store: CandidateStore, choice: Choice) -> FinalPaths:
+    """The chosen branch's γ path per segment (see ``FinalPaths``); a segment on which a wide
+    joint would wind up gets a seam (``turns.reseam``, which rewrites that segment's masks in
+    ``store``) and is solved again. Raises ``UnreachableError`` when no plan keeps the joint
+    within one turn."""
+    segs = choice.segs
+    br = choice.branch
+    tau = choice.tau
+    n = problem.n
+    warnings: list[str] = []
     path = np.full(n, -1, dtype=np.int64)
-    reach = np.zeros((n, opt.M), dtype=bool)
+    reach = np.zeros((n, problem.M), dtype=bool)
     first = np.full(len(segs), -1, dtype=np.int64)
     floor = tau if isinstance(tau, float) else None
     prev_hi = 0
@@ -164,46 +202,44 @@ def final_paths(
         ov = 1 if si > 0 and lo < prev_hi else 0  # shares its first point with the segment before
         prev_hi = hi
         b = int(br[si])
-        k = opt.store.kappa(b, lo, hi)[None]
-        if floor is None and (si, b) in opt._paths:
-            pth = opt._paths[si, b][None]
+        k = store.kappa(b, lo, hi)[None]
+        if floor is None and (si, b) in choice.paths:
+            pth = choice.paths[si, b][None]
         else:
-            _, pth = dp.viterbi_sum(
-                k, opt.store.masks(b, lo, hi)[None], opt.D, opt.penalty, floor=floor
-            )
-        windup = opt._windup(lo, hi, b, pth[0])
+            _, pth = dp.viterbi_sum(k, store.masks(b, lo, hi)[None], problem.D, choice.penalty, floor=floor)
+        windup = turns.windup(problem, lo, hi, b, pth[0])
         if windup:
             # a wide joint would wind up beyond its range: forbid it to cross a seam and re-solve
-            opt._reseam(lo, hi, b, windup)
-            m = opt.store.masks(b, lo, hi)[None]
+            turns.reseam(problem, store, lo, hi, b, windup)
+            m = store.masks(b, lo, hi)[None]
             seg_floor = floor
             if floor is not None:
                 # the seam may lower this segment's best worst κ (the other segments keep theirs)
-                seg_floor = min(floor, float(dp.bottleneck(k, m, opt.D)[0]))
-            value, pth = dp.viterbi_sum(k, m, opt.D, opt.penalty, floor=seg_floor)
-            names = ", ".join(opt.cell.robot.joint_names[i] for i, _ in windup)
+                seg_floor = min(floor, float(dp.bottleneck(k, m, problem.D)[0]))
+            value, pth = dp.viterbi_sum(k, m, problem.D, choice.penalty, floor=seg_floor)
+            names = ", ".join(problem.cell.robot.joint_names[i] for i, _ in windup)
             if not np.isfinite(value[0]):
                 raise UnreachableError(
                     [
                         InfeasiblePoint(
                             lo,
-                            int(opt.tp.line[lo]),
+                            int(problem.toolpath.line[lo]),
                             f"joint {names} would wind up beyond its range along the segment, and "
                             "no plan that keeps it within one turn exists",
                         )
                     ],
                     1,
-                    file=opt.tp.source,
+                    file=problem.toolpath.source,
                 )
-            where = f"segment at point {lo + 1} (line {int(opt.tp.line[lo])})"
-            opt.warnings.append(
+            where = f"segment at point {lo + 1} (line {int(problem.toolpath.line[lo])})"
+            warnings.append(
                 f"{where}: joint {names} kept within one turn "
                 "(a free plan would have wound it up beyond its range)"
             )
         path[lo + ov : hi] = pth[0][ov:]
         first[si] = pth[0][0]
-        if (si, b) in opt._reach and not windup:
-            reach[lo + ov : hi] = opt._reach[si, b][ov:]
+        if (si, b) in choice.reach and not windup:
+            reach[lo + ov : hi] = choice.reach[si, b][ov:]
         else:
-            reach[lo + ov : hi] = dp.reachable(k[0], opt.store.masks(b, lo, hi), opt.D)[ov:]
-    return path, reach, first
+            reach[lo + ov : hi] = dp.reachable(k[0], store.masks(b, lo, hi), problem.D)[ov:]
+    return FinalPaths(path=path, reach=reach, first=first, warnings=tuple(warnings))

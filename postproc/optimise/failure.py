@@ -4,24 +4,31 @@
 from __future__ import annotations
 
 from collections import Counter
-from typing import TYPE_CHECKING
+from typing import NoReturn
 
 import numpy as np
 from numpy.typing import NDArray
 
 from postproc.errors import InfeasiblePoint, UnreachableError
-from postproc.optimise import assemble, dp, kernel
+from postproc.optimise import dp, kernel
+from postproc.optimise.maps import gamma_map
 from postproc.optimise.plan import Plan, Reason
+from postproc.optimise.problem import Problem
+from postproc.optimise.store import CandidateStore
 
-if TYPE_CHECKING:
-    from postproc.optimise.search import _Optimiser
 
-
-def raise_unreachable(opt: _Optimiser, segs: list[tuple[int, int]], _: object) -> None:
-    """No feasible plan: name the CL points that have no usable γ on the branch that gets
-    furthest (or on any branch when branch changes are allowed)."""
-    feas = opt.store.reason == Reason.FEASIBLE  # (8, N, M)
-    allowed_any = opt.cell.constraints.allow_branch_change
+def raise_unreachable(
+    problem: Problem,
+    store: CandidateStore,
+    segs: list[tuple[int, int]],
+    warnings: tuple[str, ...],
+    seconds: dict[str, float],
+) -> NoReturn:
+    """No feasible plan on the programme's segments ``segs``: name the CL points that have no
+    usable γ on the branch that gets furthest (or on any branch when branch changes are allowed).
+    ``warnings`` and ``seconds`` go into the failure plan (its γ map is the user's diagnosis)."""
+    feas = store.reason == Reason.FEASIBLE  # (8, N, M)
+    allowed_any = problem.cell.constraints.allow_branch_change
     if allowed_any:
         branches = list(range(8))
     else:
@@ -29,92 +36,105 @@ def raise_unreachable(opt: _Optimiser, segs: list[tuple[int, int]], _: object) -
         branches = [int(np.argmax(counts))]
     points: list[InfeasiblePoint] = []
     bad_idx: list[int] = []
-    n = len(opt.tp)
+    n = problem.n
     point_ok: NDArray[np.bool_] = np.asarray(feas[branches].any(axis=(0, 2)), dtype=bool)  # (N,)
     reach_ok = np.ones(n, dtype=bool)
     for lo, hi in segs:
         rr = np.zeros(hi - lo, dtype=bool)
         for b in branches:
-            st = opt.store
-            rr |= dp.reachable(st.kappa(b, lo, hi), st.masks(b, lo, hi), opt.D).any(axis=1)
+            rr |= dp.reachable(store.kappa(b, lo, hi), store.masks(b, lo, hi), problem.D).any(axis=1)
         reach_ok[lo:hi] = rr
     bad = np.flatnonzero(~point_ok | ~reach_ok)
     for j in bad.tolist():
         bad_idx.append(j)
         if len(points) < 20:
             points.append(
-                InfeasiblePoint(j, int(opt.tp.line[j]), reason_text(opt, j, branches, bool(point_ok[j])))
+                InfeasiblePoint(
+                    j,
+                    int(problem.toolpath.line[j]),
+                    reason_text(problem, store, j, branches, bool(point_ok[j])),
+                )
             )
-    raise UnreachableError(points, len(bad_idx), file=opt.tp.source, plan=failure_plan(opt, segs, branches))
+    plan = failure_plan(problem, store, segs, branches, warnings, seconds)
+    raise UnreachableError(points, len(bad_idx), file=problem.toolpath.source, plan=plan)
 
 
-def failure_plan(opt: _Optimiser, segs: list[tuple[int, int]], branches: list[int]) -> Plan:
+def failure_plan(
+    problem: Problem,
+    store: CandidateStore,
+    segs: list[tuple[int, int]],
+    branches: list[int],
+    warnings: tuple[str, ...],
+    seconds: dict[str, float],
+) -> Plan:
     """The infeasible plan for the γ map: NaN γ, q, κ; per point the map of the branch (among
     ``branches``) with the most feasible γ there, its reason codes, and "joint step" where a pose is
     feasible but no path through the neighbours reaches it."""
-    n, m = len(opt.tp), opt.M
-    st = opt.store
+    n, m = problem.n, problem.M
+    st = store
     feas_count = (st.reason[branches] == Reason.FEASIBLE).sum(axis=2)  # (B, N)
     branch = np.asarray(branches, dtype=np.int64)[np.argmax(feas_count, axis=0)]  # (N,)
     reach = np.ones((n, m), dtype=bool)
     for lo, hi in segs:
         for b in np.unique(branch[lo:hi]).tolist():
             mine = branch[lo:hi] == b
-            r = dp.reachable(st.kappa(b, lo, hi), st.masks(b, lo, hi), opt.D)  # (L, M)
+            r = dp.reachable(st.kappa(b, lo, hi), st.masks(b, lo, hi), problem.D)  # (L, M)
             reach[lo:hi][mine] = r[mine]
-    map_kappa, map_reason = assemble.gamma_map(opt, branch, reach)
+    map_kappa, map_reason = gamma_map(store, branch, reach)
     nan = np.full(n, np.nan)
     return Plan(
-        toolpath=opt.tp,
-        cell=opt.cell,
+        toolpath=problem.toolpath,
+        cell=problem.cell,
         gamma=nan,
         q=np.full((n, 6), np.nan),
         kappa=nan.copy(),
         deflection=nan.copy(),
         branch=branch.astype(np.int8),
-        segment=opt.seg,
+        segment=problem.seg,
         mcs_R_tcp=np.full((n, 3, 3), np.nan),
-        x_ref=opt.x_ref,
-        base_T_mcs=opt.bTm,
-        gamma_grid=opt.grid,
+        x_ref=problem.x_ref,
+        base_T_mcs=problem.base_T_mcs,
+        gamma_grid=problem.grid,
         map_kappa=map_kappa,
         map_reason=map_reason,
-        index=opt.index,
-        objective=opt.objective,
-        warnings=tuple(opt.warnings),
-        stage_seconds=dict(opt.seconds),
+        index=problem.index,
+        objective=problem.objective,
+        warnings=tuple(warnings),
+        stage_seconds=dict(seconds),
     )
 
 
-def reason_text(opt: _Optimiser, j: int, branches: list[int], pose_ok: bool) -> str:
-    c = opt.cell.constraints
+def reason_text(problem: Problem, store: CandidateStore, j: int, branches: list[int], pose_ok: bool) -> str:
+    """Why CL point j has no usable γ on ``branches``, in one phrase."""
+    c = problem.cell.constraints
     if pose_ok:
-        f = opt.tp.feed[j]
+        f = problem.toolpath.feed[j]
         speed = f"{f * 60000:.0f} mm/min" if np.isfinite(f) else "rapid speed"
         return (
             f"joint step: no γ within Δγ_max {np.rad2deg(c.dgamma_max):.1f}° of the previous point's "
             f"that keeps every joint within {c.joint_speed_fraction:.0%} of its speed at {speed}"
         )
-    codes = opt.store.reason[branches, j].ravel()
+    codes = store.reason[branches, j].ravel()
     cnt = Counter(codes.tolist())
     parts = []
     unit = "γ" if len(branches) == 1 else "(γ, branch)"
     for code, num in cnt.most_common():
-        text = code_text(opt, code, j, branches)
+        text = code_text(problem, code, j, branches)
         parts.append(text if num == codes.size else f"{text} at {num} of {codes.size} {unit}")
     if len(cnt) == 1:
         return f"{parts[0]} for every γ" + ("" if len(branches) == 1 else " and branch")
     return "no feasible γ: " + ", ".join(parts)
 
 
-def code_text(opt: _Optimiser, code: int, j: int, branches: list[int]) -> str:
-    c = opt.cell.constraints
-    names = opt.cell.robot.joint_names
+def code_text(problem: Problem, code: int, j: int, branches: list[int]) -> str:
+    """The text of reason ``code`` at CL point j (for a joint limit: which joint, mostly)."""
+    c = problem.cell.constraints
+    names = problem.cell.robot.joint_names
     if code == Reason.JOINT_LIMIT:
-        res = opt._kernel(j, j + 1)
+        res = problem.evaluate_block(j, j + 1)
         at_limit = res.reason[branches][:, 0, :] == Reason.JOINT_LIMIT
         qs = res.q[branches][:, :, 0, :].transpose(0, 2, 1)[at_limit]
-        jj = kernel.first_failing_joint(opt.kp, qs)
+        jj = kernel.first_failing_joint(problem.kp, qs)
         jj = jj[jj >= 0]
         joint = names[int(np.bincount(jj).argmax())] if jj.size else "?"
         return f"joint {joint} beyond its limit (margin {np.rad2deg(c.limit_margin):.1f}°)"

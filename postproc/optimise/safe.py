@@ -1,6 +1,7 @@
-"""The plan with safe motion between the cuts (issue 11): choose γ with reconfiguration allowed only at
-points clear of the part, build the moves between the CL motions, simulate the program, and where
-a reconfiguration's moves are not clear, reorient higher up or not at all.
+"""The stages after the evaluation (docs/method.md §5.4–§5.5, §8): choose γ with reconfiguration
+allowed only at points clear of the part, build the final paths and the moves between the CL
+motions, simulate the program, and where a reconfiguration's moves are not clear, reorient higher
+up or not at all (``plan_motion -> SafeMotion``); then ``finish`` the ``Plan``.
 
 Rounds (at most ``MAX_ROUNDS``): the programme runs with the current set of reconfiguration points
 (``frames.dp_ranges``; segments solved in an earlier round are reused); ``assemble.build_transitions``
@@ -18,52 +19,83 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
 import numpy as np
 
 from postproc.motion import check as motion_check
 from postproc.motion import cycle
 from postproc.optimise import assemble, choose, transitions
+from postproc.optimise.baselines import baselines
 from postproc.optimise.plan import Plan, Transition
-
-if TYPE_CHECKING:
-    from postproc.optimise.search import _Optimiser
+from postproc.optimise.problem import Problem, Progress, Timings
+from postproc.optimise.store import CandidateStore
 
 MAX_ROUNDS = 12
 SMALL_ROUNDS = 2  # rounds that drop reorientations too small to be worth their moves
 
 
-def safe_plan(opt: _Optimiser) -> Plan:
-    """Choose, build, check (see the module docstring); the checker's summary in ``Plan.motion``."""
-    soft = set(opt.candidates.tolist())
+@dataclass(frozen=True)
+class SafeMotion:
+    """The result of the rounds: the ``plan`` of the last round (no baselines, no motion summary
+    yet), the motion ``check`` of the moves between its CL motions, the last round's ``choice``
+    and ``rows``, the reconfiguration points that were ``dropped`` (why) and those still
+    allowed (``soft``), how many ``levels`` higher each reorients, and the ``warnings`` so far."""
+
+    plan: Plan
+    check: motion_check.MotionCheck
+    choice: choose.Choice
+    rows: assemble.Rows
+    dropped: dict[int, str]
+    soft: frozenset[int]
+    levels: dict[int, int]
+    warnings: tuple[str, ...]
+
+
+def plan_motion(
+    problem: Problem,
+    store: CandidateStore,
+    *,
+    timings: Timings | None = None,
+    progress: Progress | None = None,
+) -> SafeMotion:
+    """The rounds of the module docstring: ``choose`` -> ``choose.final_paths`` -> ``assemble.rows``
+    -> ``assemble.build_transitions`` -> ``assemble.assemble`` -> the motion check, until the moves
+    between the CL motions are safe or nothing more can be dropped."""
+    timings = Timings() if timings is None else timings
+    warnings = list(problem.warnings)
+    soft = set(problem.candidates.tolist())
     levels: dict[int, int] = {}
     dropped: dict[int, str] = {}
     result: motion_check.MotionCheck | None = None
     plan: Plan | None = None
-    choice: dict[str, object] | None = None
+    choice: choose.Choice | None = None
+    rows: assemble.Rows | None = None
     solved: choose.Solved = {}  # segments solved in earlier rounds, by (lo, hi, branch)
     verified: set[bytes] = set()  # transitions the checker passed (their moves, as bytes)
-    edits = opt.store.mask_edits
+    edits = store.mask_edits
     for rnd in range(MAX_ROUNDS):
-        segs = opt._segments(sorted(soft))
-        if opt.store.mask_edits != edits:  # a wind-up seam changed masks: solve everything again
+        segs = problem.segments(sorted(soft))
+        if store.mask_edits != edits:  # a wind-up seam changed masks: solve everything again
             solved.clear()
-            edits = opt.store.mask_edits
-        choice = choose.choose(opt, segs, solved)
+            edits = store.mask_edits
+        choice = choose.choose(
+            problem, store, segs, solved, warnings=tuple(warnings), timings=timings, progress=progress
+        )
         t0 = time.perf_counter()
-        path, reach, first = choose.final_paths(opt, choice)
-        opt._tick("dp", t0)
-        rows = assemble.rows(opt, choice, path, first)
+        final = choose.final_paths(problem, store, choice)
+        warnings.extend(final.warnings)
+        timings.tick("dp", t0)
+        rows = assemble.rows(problem, store, choice, final, tuple(warnings), timings.seconds)
         base: Plan | None = None  # this round's plan; only its moves change in the loop below
         changed: set[int] | None = None  # transitions (by position) to check again; None: all
         rebuild = False
         while True:
             t0 = time.perf_counter()
             moves, joint_move, failed, small = assemble.build_transitions(
-                opt, rows, opt.poses, levels, drop_small=rnd < SMALL_ROUNDS
+                problem, rows, levels, drop_small=rnd < SMALL_ROUNDS
             )
-            opt._tick("transitions", t0)
+            timings.tick("transitions", t0)
             for j in failed:
                 dropped.setdefault(j, "no clear point within the retract limit")
             if failed or small:
@@ -71,14 +103,16 @@ def safe_plan(opt: _Optimiser) -> Plan:
                 rebuild = True
                 break
             if base is None:
-                base = assemble.assemble(opt, choice, rows, reach, (moves, joint_move), opt.keepout)
+                base = assemble.assemble(
+                    problem, store, rows, final.reach, (moves, joint_move), tuple(warnings), timings
+                )
             plan = dataclasses.replace(base, transitions=moves, joint_move=joint_move)
             if changed is None:  # a new round: what earlier rounds passed need not be simulated again
                 changed = {t.before for t in moves if _key(t) not in verified}
             t0 = time.perf_counter()
             # the moves between the CL motions only: the CL motions themselves do not change here
-            result = motion_check.check(plan, opt.keepout, added_only=True, befores=changed)
-            opt._tick("check", t0)
+            result = motion_check.check(plan, problem.keepout, added_only=True, befores=changed)
+            timings.tick("check", t0)
             bad, hard = _refused_transitions(plan, result)
             refused = {j + 1 for j in bad} | hard
             verified.update(_key(t) for t in moves if t.before in changed and t.before not in refused)
@@ -93,33 +127,64 @@ def safe_plan(opt: _Optimiser) -> Plan:
                 levels[j] = levels.get(j, 0) + 1
         if not rebuild:
             break
-    assert plan is not None and result is not None and choice is not None
+    assert plan is not None and result is not None and choice is not None and rows is not None
+    return SafeMotion(
+        plan=plan,
+        check=result,
+        choice=choice,
+        rows=rows,
+        dropped=dropped,
+        soft=frozenset(soft),
+        levels=levels,
+        warnings=tuple(warnings),
+    )
+
+
+def finish(
+    problem: Problem,
+    store: CandidateStore,
+    motion: SafeMotion,
+    *,
+    timings: Timings | None = None,
+    progress: Progress | None = None,
+) -> Plan:
+    """The final ``Plan`` (docs/method.md §6, §8): the whole program checked once, the warnings of
+    the kept-continuous points and of the joint steps, the baselines on the final segments, the
+    motion summary with the cycle times; raises ``UnsafeMotionError`` when the checker refuses."""
+    timings = Timings() if timings is None else timings
+    plan, dropped, soft, levels = motion.plan, motion.dropped, motion.soft, motion.levels
+    warnings = list(motion.warnings)
     t0 = time.perf_counter()
-    result = motion_check.check(plan, opt.keepout)  # the whole program, once
-    opt._tick("check", t0)
+    result = motion_check.check(plan, problem.keepout)  # the whole program, once
+    timings.tick("check", t0)
     for j in sorted(dropped):
         if j not in soft or levels.get(j, 0) > 0:
-            where = f"point {j + 1} (line {int(opt.tp.line[j])})"
+            where = f"point {j + 1} (line {int(problem.toolpath.line[j])})"
             if j not in soft:
-                opt.warnings.append(
+                warnings.append(
                     f"{where}: no safe reorientation ({dropped[j]}): γ and the configuration are kept "
                     "continuous through it"
                 )
-    final_segs = choice["segs"]
-    br = choice["branch"]
-    assert isinstance(final_segs, list) and isinstance(br, np.ndarray)
-    assemble.check_steps(opt, plan.q, sorted(rows.departures))
-    t0 = time.perf_counter()
-    bases = opt._baselines(final_segs, br, plan.branch.astype("int64"))  # ticks "baselines" itself
+    choice = motion.choice
+    warnings += assemble.check_steps(problem, plan.q, sorted(motion.rows.departures))
+    bases = baselines(
+        problem,
+        store,
+        choice.segs,
+        choice.branch,
+        plan.branch.astype("int64"),
+        timings=timings,
+        progress=progress,
+    )
     t0 = time.perf_counter()
     summary = result.summary(plan)
     summary["reconfigurations"] = sum(1 for t in plan.transitions if t.reason == "reconfigure")
     summary["kept_continuous"] = sorted(int(j) + 1 for j in dropped if j not in soft)
     plan = dataclasses.replace(plan, baselines=bases)
     summary["cycle_time_s"] = cycle.summary(plan, result.moves)
-    opt._tick("cycle", t0)
+    timings.tick("cycle", t0)
     plan = dataclasses.replace(
-        plan, warnings=tuple(opt.warnings), stage_seconds=dict(opt.seconds), motion=summary
+        plan, warnings=tuple(warnings), stage_seconds=dict(timings.seconds), motion=summary
     )
     motion_check.require_safe(plan, result)
     return plan

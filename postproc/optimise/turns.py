@@ -6,27 +6,25 @@ in the largest gap of the angles it visits, inside the limits (ours)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from numpy.typing import NDArray
 
 from postproc.errors import InfeasiblePoint, UnreachableError
 from postproc.optimise import dp
+from postproc.optimise.problem import Problem
+from postproc.optimise.store import CandidateStore
 from postproc.robot import kinematics
-
-if TYPE_CHECKING:
-    from postproc.optimise.search import _Optimiser
 
 F64 = NDArray[np.float64]
 
 
-def windup(opt: _Optimiser, lo: int, hi: int, b: int, pth: NDArray[np.int64]) -> list[tuple[int, float]]:
-    """Wide joints whose continuously unwrapped values along the planned segment do not fit
-    their limits for any whole-turn shift, each with a seam angle for ``_reseam``."""
-    kp = opt.kp
-    _, Tf = opt._poses(opt.grid[pth], lo, hi)
-    q = kinematics.ik(opt.cell.robot, Tf)[:, b]  # (L, 6) in [-π, π)
+def windup(problem: Problem, lo: int, hi: int, b: int, pth: NDArray[np.int64]) -> list[tuple[int, float]]:
+    """Wide joints whose continuously unwrapped values along the planned segment (points lo..hi,
+    branch b, grid indices ``pth (L,)``) do not fit their limits for any whole-turn shift, each
+    with a seam angle for ``reseam``."""
+    kp = problem.kp
+    _, Tf = problem.poses_at(problem.grid[pth], lo, hi)
+    q = kinematics.ik(problem.cell.robot, Tf)[:, b]  # (L, 6) in [-π, π)
     out = []
     for i in np.flatnonzero(kp.wide):
         col = q[0, i] + np.r_[0.0, np.cumsum(kinematics.wrap(np.diff(q[:, i])))]
@@ -48,27 +46,26 @@ def windup(opt: _Optimiser, lo: int, hi: int, b: int, pth: NDArray[np.int64]) ->
     return out
 
 
-def reseam(opt: _Optimiser, lo: int, hi: int, b: int, joints: list[tuple[int, float]]) -> None:
-    """Recompute the segment's transition masks with the given wide joints represented in
-    [seam, seam + 2π) and compared without modulo (they may not cross the seam)."""
-    wide = opt.kp.wide.copy()
+def reseam(
+    problem: Problem, store: CandidateStore, lo: int, hi: int, b: int, joints: list[tuple[int, float]]
+) -> None:
+    """Recompute the segment's transition masks in ``store`` with the given wide joints represented
+    in [seam, seam + 2π) and compared without modulo (they may not cross the seam)."""
+    wide = problem.kp.wide.copy()
     q_last: F64 | None = None
-    for blo in range(lo, hi, opt.block):
-        bhi = min(hi, blo + opt.block)
-        q = opt._ik(blo, bhi, arm=b // 2)[0][b]  # (6, P, M)
+    for blo in range(lo, hi, problem.block):
+        bhi = min(hi, blo + problem.block)
+        q = problem.ik(blo, bhi, arm=b // 2)[0][b]  # (6, P, M)
         for i, seam in joints:
             q[i] = seam + np.mod(q[i] - seam, 2 * np.pi)
             wide[i] = False
         prev = np.concatenate([q[:, :1] if q_last is None else q_last, q[:, :-1]], axis=1)
         q_last = q[:, -1:]
-        opt.store.set_masks(b, blo, bhi, dp.step_masks(prev, q, opt.lim[blo:bhi], wide, opt.D))
-
-
-# -- failure ----------------------------------------------------------------------------------
+        store.set_masks(b, blo, bhi, dp.step_masks(prev, q, problem.lim[blo:bhi], wide, problem.D))
 
 
 def joints(
-    opt: _Optimiser,
+    problem: Problem,
     gamma: F64,
     branch: NDArray[np.int64],
     segs: list[tuple[int, int]],
@@ -79,11 +76,11 @@ def joints(
     shifted by whole turns to fit the limits, nearest to the previous segment's end. ``gamma``,
     ``branch`` are per entry of ``points`` (CL point indices; default: every point once) and
     ``segs`` are ranges of those entries."""
-    robot = opt.cell.robot
-    _, Tf = opt._poses(gamma, points=points)
+    robot = problem.cell.robot
+    _, Tf = problem.poses_at(gamma, points=points)
     q_all = kinematics.ik(robot, Tf)  # (N, 8, 6) in [-π, π)
     q = q_all[np.arange(gamma.size), branch]
-    kp = opt.kp
+    kp = problem.kp
     ref = kp.centre
     q = ref + kinematics.wrap(q - ref)
     prev_end: F64 | None = None
@@ -98,14 +95,14 @@ def joints(
                     [
                         InfeasiblePoint(
                             int(points[lo]) if points is not None else lo,
-                            int(opt.tp.line[int(points[lo]) if points is not None else lo]),
+                            int(problem.toolpath.line[int(points[lo]) if points is not None else lo]),
                             f"joint {robot.joint_names[i]} would wind up over "
                             f"{np.rad2deg(col.max() - col.min()):.0f}° along the segment, "
                             "beyond its range",
                         )
                     ],
                     1,
-                    file=opt.tp.source,
+                    file=problem.toolpath.source,
                 )
             target = 0.0 if prev_end is None else float(prev_end[i])
             ks = np.arange(lo_k, hi_k + 1)
