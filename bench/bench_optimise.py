@@ -10,6 +10,13 @@
                                               # 20k case also once with 1 thread)
     python bench/bench_optimise.py --quick    # smaller sizes, for a smoke test
     python bench/bench_optimise.py --headline # κ of the plan and the baselines on the 5-axis sample
+    python bench/bench_optimise.py --scale 20000,100000,1000000 --baseline ../base [--budget-gib 2]
+                                              # wall time and peak RSS of optimise per size, each
+                                              # size in its own subprocess, this tree against the
+                                              # source tree ``--baseline`` (a checkout of the
+                                              # previous revision) in the same run, alternating;
+                                              # --budget-gib: the memory budget of the run (a size
+                                              # beyond it must be refused early, with its message)
 
 The cell is ``samples/cells/kr500_spindle.toml`` when it exists, else the same KR 500 with a
 spindle built in code.
@@ -30,9 +37,7 @@ import numpy as np
 
 from postproc.cl.toolpath import FEED, RAPID, Operation, ToolPath
 from postproc.optimise import kernel
-from postproc.optimise.evaluate import evaluate
 from postproc.optimise.plan import Plan, Reason
-from postproc.optimise.problem import build_problem, gamma_grid
 from postproc.optimise.search import optimise
 from postproc.robot.model import Cell
 
@@ -110,6 +115,7 @@ def naive_rate(cell: Cell, tp: ToolPath, n_poses: int) -> tuple[float, int]:
     import pinocchio as pin
 
     from postproc.optimise import stiffness as S
+    from postproc.optimise.problem import gamma_grid
     from postproc.robot import kinematics
 
     robot = cell.robot
@@ -168,6 +174,8 @@ def kernel_rate(cell: Cell, tp: ToolPath, n_points: int) -> dict[str, float]:
         op=tp.op[:sub],
     )
     from postproc.optimise import search
+    from postproc.optimise.evaluate import evaluate
+    from postproc.optimise.problem import build_problem
 
     t0, c0 = time.perf_counter(), time.process_time()
     problem = build_problem(small, cell, threads=search.THREADS)
@@ -192,16 +200,70 @@ def timed_optimise(tp: ToolPath, cell: Cell) -> tuple[Plan, float, float, float]
     return plan, dt, cpu, marks.get("evaluate", t0) - t0
 
 
-def memory_child(n: int) -> None:
+def memory_child(n: int, budget_gib: float = 0.0) -> None:
+    """``optimise`` on ``make_path(n)``; prints one JSON line: seconds, peak RSS, κ min (or the
+    error when the run is refused). Imports only what every revision of the optimiser has, so
+    that the child runs against a previous revision's source tree too (``--baseline``)."""
+    from postproc.errors import PostprocError
+    from postproc.optimise import search
+
+    if budget_gib:
+        search.memory_limit = lambda: int(budget_gib * 2**30)  # type: ignore[assignment]
     cell = make_cell()
     tp = make_path(n)
     t0 = time.perf_counter()
-    plan = optimise(tp, cell)
+    try:
+        plan = optimise(tp, cell)
+    except PostprocError as e:
+        dt = time.perf_counter() - t0
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        print(json.dumps({"points": n, "seconds": dt, "peak_rss_mib": peak, "refused": str(e)}))
+        return
     dt = time.perf_counter() - t0
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # MiB (Linux: KiB)
     print(
-        json.dumps({"points": n, "seconds": dt, "peak_rss_mib": peak, "kappa_min": float(plan.kappa.min())})
+        json.dumps({"points": n, "seconds": dt, "peak_rss_mib": peak, "kappa_min": float(plan.kappa.min()),
+                    "gamma_sha": __import__("hashlib").sha1(plan.gamma.tobytes()).hexdigest()[:12]})
     )
+
+
+def run_child(n: int, tree: Path | None, budget_gib: float) -> dict[str, object]:
+    """``memory_child(n)`` in a subprocess, with ``tree``'s ``postproc`` first on the path."""
+    env = dict(os.environ)
+    if tree is not None:
+        env["PYTHONPATH"] = os.pathsep.join([str(tree), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    cmd = [sys.executable, __file__, "--memory-child", str(n)]
+    if budget_gib:
+        cmd += ["--budget-gib", str(budget_gib)]
+    out = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
+    result: dict[str, object] = json.loads(out.stdout.strip().splitlines()[-1])
+    return result
+
+
+def scale(sizes: list[int], baseline: Path | None, budget_gib: float) -> None:
+    """Time and peak RSS per size, this tree and the baseline tree alternating (see the module
+    docstring); the ratios are the result, the absolute figures only a hint on a shared machine."""
+    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores")
+    trees: list[tuple[str, Path | None]] = [("this", ROOT)]
+    if baseline is not None:
+        trees.append(("baseline", baseline.resolve()))
+    for k, n in enumerate(sizes):
+        res: dict[str, dict[str, object]] = {}
+        for name, tree in trees if k % 2 == 0 else trees[::-1]:
+            res[name] = run_child(n, tree, budget_gib)
+            r = res[name]
+            if "refused" in r:
+                print(f"{n:>8} points  {name:8s}  refused after {r['seconds']:.1f} s, peak RSS "
+                      f"{r['peak_rss_mib']:.0f} MiB: {r['refused']}")
+            else:
+                print(f"{n:>8} points  {name:8s}  {r['seconds']:7.1f} s  peak RSS {r['peak_rss_mib']:6.0f} MiB"
+                      f"  ({r['seconds'] / n * 1e6:.0f} µs per point)  κ min {r['kappa_min']:.4f}"
+                      f"  γ {r.get('gamma_sha', '')}")
+        a, b = res["this"], res.get("baseline")
+        if b is not None and "refused" not in a and "refused" not in b:
+            print(f"{n:>8} points  this / baseline: time {float(a['seconds']) / float(b['seconds']):.3f}, "
+                  f"peak RSS {float(a['peak_rss_mib']) / float(b['peak_rss_mib']):.3f}")
+    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
 def headline(cls: Path, cell_path: Path) -> None:
@@ -245,6 +307,9 @@ def main() -> None:
     ap.add_argument("--check-only", action="store_true", help="the motion checker against optimise only")
     ap.add_argument("--threads", type=int, default=0, help="worker threads (default: the optimiser's)")
     ap.add_argument("--memory-child", type=int, default=0, help=argparse.SUPPRESS)
+    ap.add_argument("--scale", default="", help="comma-separated path sizes: time and peak RSS of each")
+    ap.add_argument("--baseline", type=Path, default=None, help="a source tree to compare with (--scale)")
+    ap.add_argument("--budget-gib", type=float, default=0.0, help="the run's memory budget (--scale)")
     args = ap.parse_args()
     if args.headline:
         headline(
@@ -270,7 +335,10 @@ def main() -> None:
         search.THREADS = args.threads
         os.environ["POSTPROC_THREADS"] = str(args.threads)  # for the memory subprocess
     if args.memory_child:
-        memory_child(args.memory_child)
+        memory_child(args.memory_child, args.budget_gib)
+        return
+    if args.scale:
+        scale([int(x) for x in args.scale.split(",")], args.baseline, args.budget_gib)
         return
     n_e2e = 2000 if args.quick else 20000
     print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores")

@@ -395,3 +395,19 @@ def test_thread_count_does_not_change_the_plan(monkeypatch):
     np.testing.assert_array_equal(one.gamma, two.gamma)
     np.testing.assert_array_equal(one.q, two.q)
     np.testing.assert_array_equal(one.map_reason, two.map_reason)
+
+
+def test_the_programme_in_small_batches_gives_the_same_plan(monkeypatch):
+    """``choose`` solves the segments in batches of bounded memory; the batch a segment is
+    solved in must not change its optimum (each segment alone here, against all at once)."""
+    from postproc.optimise import choose
+
+    tp = wavy_path(n=90, rapid_every=30)
+    whole = optimise(tp, make_cell())
+    monkeypatch.setattr(choose, "SOLVE_CELLS", 1)
+    assert len(choose._batches([(0, 0), (1, 0)], [(0, 30), (30, 60)], 360)) == 2
+    alone = optimise(tp, make_cell())
+    np.testing.assert_array_equal(whole.gamma, alone.gamma)
+    np.testing.assert_array_equal(whole.q, alone.q)
+    for name, b in whole.baselines.items():
+        np.testing.assert_array_equal(b.gamma, alone.baselines[name].gamma)

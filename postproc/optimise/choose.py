@@ -27,6 +27,29 @@ from postproc.optimise.store import CandidateStore
 PENALTY = 1e-4  # |Δγ| penalty per grid step, as a fraction of the median feasible κ
 
 
+#: (point, γ) cells per batch of the programme (``dp.solve_many``): about 16 bytes each of working
+#: memory (κ copy, padded κ and masks, reach, back-pointers) per worker thread
+SOLVE_CELLS = 1 << 23
+
+
+def _batches(
+    jobs: list[tuple[int, int]], segs: list[tuple[int, int]], M: int
+) -> list[list[tuple[int, int]]]:
+    """``jobs`` (segment index, branch) cut, in their order, into runs of at most ``SOLVE_CELLS``
+    cells (a longer segment alone in its batch)."""
+    out: list[list[tuple[int, int]]] = []
+    cells = 0
+    for job in jobs:
+        lo, hi = segs[job[0]]
+        size = (hi - lo) * M
+        if not out or cells + size > SOLVE_CELLS:
+            out.append([])
+            cells = 0
+        out[-1].append(job)
+        cells += size
+    return out
+
+
 Solved = dict[tuple[int, int, int], tuple[float, NDArray[np.int64] | None, NDArray[np.bool_] | None]]
 
 
@@ -111,8 +134,13 @@ def choose(
     def solve(
         part: list[tuple[int, int]],
     ) -> list[tuple[float, NDArray[np.int64] | None, NDArray[np.bool_] | None]]:
-        data = [(st.kappa(b, *segs[si]), st.masks(b, *segs[si])) for si, b in part]
-        return dp.solve_many(data, problem.D, penalty, problem.objective)
+        # in batches of at most SOLVE_CELLS (point, γ) cells: the batch's κ copies and padded
+        # arrays are the programme's working memory, bounded here instead of growing with the path
+        out: list[tuple[float, NDArray[np.int64] | None, NDArray[np.bool_] | None]] = []
+        for batch in _batches(part, segs, problem.M):
+            data = [(st.kappa(b, *segs[si]), st.masks(b, *segs[si])) for si, b in batch]
+            out.extend(dp.solve_many(data, problem.D, penalty, problem.objective))
+        return out
 
     report(progress, "optimise", 0, S_)
     # split the jobs over the worker threads (balanced by points)
