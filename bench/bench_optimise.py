@@ -223,7 +223,8 @@ def memory_child(n: int, budget_gib: float = 0.0) -> None:
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # MiB (Linux: KiB)
     print(
         json.dumps({"points": n, "seconds": dt, "peak_rss_mib": peak, "kappa_min": float(plan.kappa.min()),
-                    "gamma_sha": __import__("hashlib").sha1(plan.gamma.tobytes()).hexdigest()[:12]})
+                    "gamma_sha": __import__("hashlib").sha1(plan.gamma.tobytes()).hexdigest()[:12],
+                    "stages": {k: round(v, 2) for k, v in plan.stage_seconds.items()}})
     )
 
 
@@ -256,9 +257,11 @@ def scale(sizes: list[int], baseline: Path | None, budget_gib: float) -> None:
                 print(f"{n:>8} points  {name:8s}  refused after {r['seconds']:.1f} s, peak RSS "
                       f"{r['peak_rss_mib']:.0f} MiB: {r['refused']}")
             else:
-                print(f"{n:>8} points  {name:8s}  {r['seconds']:7.1f} s  peak RSS {r['peak_rss_mib']:6.0f} MiB"
-                      f"  ({r['seconds'] / n * 1e6:.0f} µs per point)  κ min {r['kappa_min']:.4f}"
+                print(f"{n:>8} points  {name:8s}  {r['seconds']:7.1f} s  "
+                      f"peak RSS {r['peak_rss_mib']:6.0f} MiB  ({r['seconds'] / n * 1e6:.0f} µs per point)"
+                      f"  κ min {r['kappa_min']:.4f}"
                       f"  γ {r.get('gamma_sha', '')}")
+                print(f"{'':16s}stage seconds: {r.get('stages')}")
         a, b = res["this"], res.get("baseline")
         if b is not None and "refused" not in a and "refused" not in b:
             print(f"{n:>8} points  this / baseline: time {float(a['seconds']) / float(b['seconds']):.3f}, "

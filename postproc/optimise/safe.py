@@ -38,12 +38,11 @@ SMALL_ROUNDS = 2  # rounds that drop reorientations too small to be worth their 
 @dataclass(frozen=True)
 class SafeMotion:
     """The result of the rounds: the ``plan`` of the last round (no baselines, no motion summary
-    yet), the motion ``check`` of the moves between its CL motions, the last round's ``choice``
-    and ``rows``, the reconfiguration points that were ``dropped`` (why) and those still
-    allowed (``soft``), how many ``levels`` higher each reorients, and the ``warnings`` so far."""
+    yet), the last round's ``choice`` and ``rows``, the reconfiguration points that were
+    ``dropped`` (why) and those still allowed (``soft``), how many ``levels`` higher each
+    reorients, and the ``warnings`` so far."""
 
     plan: Plan
-    check: motion_check.MotionCheck
     choice: choose.Choice
     rows: assemble.Rows
     dropped: dict[int, str]
@@ -130,7 +129,6 @@ def plan_motion(
     assert plan is not None and result is not None and choice is not None and rows is not None
     return SafeMotion(
         plan=plan,
-        check=result,
         choice=choice,
         rows=rows,
         dropped=dropped,
