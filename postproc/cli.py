@@ -43,17 +43,14 @@ PAGE.failed.html are written beside them to show where and why (a later successf
 them). Output is byte-identical for the same input and options.
 
 exit status: 0 done, 1 bad input or no feasible plan (the message names the file, line and
-reason), 2 usage error (bad option, unknown target, target for another robot vendor)."""
+reason), 2 usage error (bad option, unknown target, target for another robot vendor).
+
+postproc place FILE [--cell CELL.toml] [-o placed.toml] finds where the part should sit in the cell
+so that the whole path is reachable and stiff (postproc place --help)."""
 
 
 class UsageError(Exception):
     """A problem with the command line itself (exit status 2)."""
-
-
-def failed_name(path: str | os.PathLike[str]) -> Path:
-    """Where a failed run writes its report or map instead of ``path``: ``report.failed.json``."""
-    p = Path(path)
-    return p.with_name(f"{p.stem}.failed{p.suffix}")
 
 
 _LONG_NUMBER = re.compile(r"-?\d{13,}(?:\.\d*)?(?:[eE][-+]?\d+)?|-?\d+\.\d{13,}(?:[eE][-+]?\d+)?")
@@ -139,6 +136,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--krl-motion", choices=("lin", "spline"),
         help="KUKA path moves: lin (LIN ... C_DIS) or spline (SPLINE blocks of SPL/SLIN, KSS 8.3+); "
         "default: the cell's [motion] krl_motion, else lin",
+    )
+    parser.add_argument(
+        "--target-option", action="append", metavar="KEY=VALUE",
+        help="an option of the target (repeatable; each target's options are listed below), e.g. "
+        "confl=off for rapid, spline_segments=40 for krl",
     )
     parser.add_argument("--newline", choices=("lf", "crlf"), help="line ends (default: the target's)")
     parser.add_argument("--stamp", action="store_true", help="write a time stamp into the program")
@@ -273,18 +275,61 @@ def _check_options(args: argparse.Namespace) -> None:
         check_preview_target(args.preview)  # a wrong name or a missing extra, before any work
     if args.template_dir is not None and not Path(args.template_dir).is_dir():
         raise UsageError(f"--template-dir {args.template_dir}: not a directory")
-    if args.output == "-" and args.target:
+    given_options(args)  # the form of every --target-option
+    if args.target:
         from postproc.emit.targets import get_target
 
-        if len(get_target(args.target).suffixes) > 1:
+        target = get_target(args.target)
+        target_options(args, target, "")  # before any work
+        if args.output == "-" and len(target.suffixes) > 1:
             raise UsageError(f"target {args.target} writes several files; -o - needs a single-file "
                              "target (give a directory)")
+
+
+#: Options of a target that have a flag of their own.
+OPTION_FLAGS = {"krl_motion": "--krl-motion"}
+
+
+def given_options(args: argparse.Namespace) -> dict[str, str]:
+    """The target options on the command line: every ``--target-option KEY=VALUE`` and the flags
+    of ``OPTION_FLAGS``, as texts (the target converts them)."""
+    out: dict[str, str] = {}
+    for item in args.target_option or ():
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip() or not value.strip():
+            raise UsageError(f"--target-option {item!r}: expected KEY=VALUE")
+        out[key.strip()] = value.strip()
+    for key, flag in OPTION_FLAGS.items():
+        value = getattr(args, key)
+        if value is not None:
+            if out.get(key, value) != value:
+                raise UsageError(f"{flag} {value} and --target-option {key}={out[key]} disagree")
+            out[key] = value
+    return out
+
+
+def target_options(args: argparse.Namespace, target: Any, why: str) -> dict[str, object]:
+    """The command line's target options checked against ``target`` (``why``: how the target was
+    chosen, for the message); a wrong one is a usage error."""
+    from postproc.emit.targets import available, check_options, get_target
+
+    given = given_options(args)
+    declared = {o.name for o in target.options}
+    for key, flag in OPTION_FLAGS.items():
+        if key in given and key not in declared:
+            owners = [n for n in available() if any(o.name == key for o in get_target(n).options)]
+            raise UsageError(f"{flag} is an option of target {', '.join(owners)}, not of {target.name}{why}")
+    try:
+        return check_options(target, given)
+    except TargetError as err:
+        raise UsageError(f"{err}{why}") from None
 
 
 def _run(args: argparse.Namespace, messages: Messages) -> int:
     from postproc.emit.output import place_files, program_name, target_for_output
     from postproc.emit.targets import check_vendor, get_target
     from postproc.emit.targets import render as render_program
+    from postproc.outputs import Extras, RunInfo, failed_name, write_outputs
 
     stage_seconds: dict[str, float] = {}
 
@@ -298,6 +343,20 @@ def _run(args: argparse.Namespace, messages: Messages) -> int:
 
     target = get_target(args.target) if args.target else target_for_output(args.output)
     source, display, raw = _read_input(args.file)
+
+    def run_info(plan: Any) -> RunInfo:
+        """The run as the report and the preview describe it (stage times and warnings so far)."""
+        assert target is not None  # chosen before the optimiser runs
+        options = {
+            "target": target.name, "cell": cell.source, "robot": cell.robot.name,
+            "index": plan.index, "objective": plan.objective,
+            "gamma_step_deg": args.gamma_step, "max_lines": args.max_lines,
+            "newline": args.newline, "template_dir": args.template_dir,
+            "krl_motion": args.krl_motion, "target_options": chosen,
+        }
+        return RunInfo(display, hashlib.sha256(raw).hexdigest(), options, stage_seconds,
+                       messages.warnings, raw)
+
     st = stages()
     progress = _progress(args)
 
@@ -315,8 +374,13 @@ def _run(args: argparse.Namespace, messages: Messages) -> int:
         for w in toolpath.warnings:
             messages.warn(w)
         cell = timed("cell", lambda: _load_cell(st, args, target.vendor if target else None))
+        why = ""
         if target is None:
             target = get_target(_default_target(cell.robot.vendor))
+            why = f" (the target chosen for the cell's {cell.robot.vendor.upper()} robot; give --target)"
+        elif not args.target:
+            why = f" (the target chosen by the suffix of -o {args.output})"
+        chosen = target_options(args, target, why)
         try:
             check_vendor(target, cell.robot.vendor, cell.robot.name)
         except TargetError as err:
@@ -331,8 +395,8 @@ def _run(args: argparse.Namespace, messages: Messages) -> int:
             # No program, but the γ map, the report and the preview show where and why
             # (docs/method.md §5), under names that say so: those of the last good run stay as they were.
             if err.plan is not None and (args.plot or args.report or args.preview):
-                written = _write_outputs(args, None, err.plan, cell, target, display, raw,
-                                         stage_seconds, messages, timed, [], failed=True)
+                written = write_outputs(None, err.plan, Extras.of(args.report, args.plot, args.preview)
+                                        .failed(), run_info(err.plan), timed, [])
                 for path in written:
                     what = {".json": "report", ".html": "preview"}.get(path.suffix.lower(), "map")
                     messages.warn(f"no feasible plan: wrote the failure {what} {path} to show where and why")
@@ -346,7 +410,7 @@ def _run(args: argparse.Namespace, messages: Messages) -> int:
         rendered = step("emit", lambda: render_program(
             plan, target, program=program_name(args.output, toolpath.part_name, display),
             max_lines=args.max_lines, newline=args.newline, template_dir=args.template_dir,
-            stamp=args.stamp, krl_motion=args.krl_motion,
+            stamp=args.stamp, **chosen,
         ))
     finally:
         if progress is not None:
@@ -358,8 +422,8 @@ def _run(args: argparse.Namespace, messages: Messages) -> int:
         messages.warn(note)
     created: list[Path] = []
     try:
-        written = _write_outputs(args, outputs, plan, cell, target, display, raw, stage_seconds,
-                                 messages, timed, created)
+        written = write_outputs(outputs, plan, Extras.of(args.report, args.plot, args.preview),
+                                run_info(plan), timed, created)
     except BaseException:
         for d in reversed(created):  # directories this run made, if still empty
             with contextlib.suppress(OSError):
@@ -395,78 +459,12 @@ def _run(args: argparse.Namespace, messages: Messages) -> int:
     return EXIT_OK
 
 
-def _write_outputs(
-    args: argparse.Namespace, outputs: dict[Path, bytes] | None, plan: Any, cell: Any,
-    target: Any, display: str, raw: bytes, stage_seconds: dict[str, float], messages: Messages,
-    timed: Callable[[str, Callable[[], Any]], Any], created: list[Path], failed: bool = False,
-) -> list[Path]:
-    """Stage the program, report and plot under temporary names; rename all at the end.
-    ``failed``: no feasible plan, write the report, plot and preview under their ``failed_name``."""
-    from postproc.emit.files import Staging
-
-    report_path = (failed_name(args.report) if failed else Path(args.report)) if args.report else None
-    plot_path = (failed_name(args.plot) if failed else Path(args.plot)) if args.plot else None
-    preview_path = (failed_name(args.preview) if failed else Path(args.preview)) if args.preview else None
-
-    def make_parent(path: Path) -> Path:
-        missing = [d for d in (path.parent, *path.parent.parents) if not d.exists()]
-        for d in reversed(missing):
-            d.mkdir()
-            created.append(d)
-        return path
-
-    with Staging() as stage:
-        for extra in (report_path, plot_path, preview_path):
-            if extra is not None:
-                make_parent(extra)
-        if outputs is not None:
-            for path in outputs:
-                make_parent(path)
-            stage.write_all(outputs)
-        if report_path is not None:
-            from postproc.report.report import build_report, write_report
-
-            options = {
-                "target": target.name, "cell": cell.source, "robot": cell.robot.name,
-                "index": plan.index, "objective": plan.objective,
-                "gamma_step_deg": args.gamma_step, "max_lines": args.max_lines,
-                "newline": args.newline, "template_dir": args.template_dir,
-                "krl_motion": args.krl_motion,
-            }
-            report = timed("report", lambda: build_report(
-                plan, input_name=display, input_sha256=hashlib.sha256(raw).hexdigest(),
-                options=options, stage_seconds=dict(stage_seconds), warnings=list(messages.warnings),
-            ))
-            tmp = stage.path(report_path)
-            _named(report_path, tmp, lambda: write_report(report, tmp))
-        if plot_path is not None:
-            from postproc.report.plot import write_plot
-
-            tmp_plot = stage.path(plot_path)
-            _named(plot_path, tmp_plot, lambda: timed("plot", lambda: write_plot(plan, tmp_plot)))
-        if preview_path is not None:
-            from postproc.report.preview import write_preview
-
-            text = raw.decode("utf-8", errors="replace")  # for the CL line of each point
-            tmp_page = stage.path(preview_path)
-            _named(preview_path, tmp_page,
-                   lambda: timed("preview", lambda: write_preview(plan, tmp_page, source_text=text)))
-        written = stage.commit()
-    return written
-
-
-def _named(final: Path, tmp: Path, write: Callable[[], Any]) -> None:
-    """Run ``write`` (which writes ``tmp``); an error writing it (a full disk, a size limit) names
-    ``final``, not the temporary file."""
-    try:
-        write()
-    except OSError as err:
-        raise OSError(err.errno, err.strerror or str(err), str(final)) from None
-    except TargetError as err:
-        raise TargetError(str(err).replace(str(tmp), str(final))) from None
-
-
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["place"]:  # the placement search, a command of its own (a CL file named
+        from postproc.place.cli import main as place  # "place" is ./place)
+
+        return place(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
     messages = Messages(args.quiet, args.verbose)

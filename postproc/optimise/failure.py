@@ -16,6 +16,8 @@ from postproc.optimise.plan import Plan, Reason
 from postproc.optimise.problem import Problem
 from postproc.optimise.store import CandidateStore
 
+HINT_POINTS = 32  # infeasible points sampled for the joint that binds
+
 
 def raise_unreachable(
     problem: Problem,
@@ -56,7 +58,48 @@ def raise_unreachable(
                 )
             )
     plan = failure_plan(problem, store, segs, branches, warnings, seconds)
-    raise UnreachableError(points, len(bad_idx), file=problem.toolpath.source, plan=plan)
+    raise UnreachableError(
+        points,
+        len(bad_idx),
+        file=problem.toolpath.source,
+        plan=plan,
+        hint=placement_hint(problem, store, bad_idx, branches),
+    )
+
+
+def placement_hint(problem: Problem, store: CandidateStore, bad: list[int], branches: list[int]) -> str:
+    """Where the path lies in the robot base (``robot.reach.path_location``: bounding box, distance
+    from the A1 axis, how far its farthest point is beyond reach), the joint that binds most often at
+    the infeasible points (a sample of at most ``HINT_POINTS`` of them), and the command that finds a
+    placement that reaches the path."""
+    from postproc.robot.reach import path_location
+
+    n = problem.n
+    cell = problem.cell
+    where = path_location(cell.robot, cell.flange_T_tcp, problem.p, np.arange(1, n + 1))
+    sample = bad[:: max(1, len(bad) // HINT_POINTS)][:HINT_POINTS]
+    names = cell.robot.joint_names
+    joints: Counter[str] = Counter()
+    total = 0
+    for j in sample:
+        if (store.reason[branches, j] != Reason.JOINT_LIMIT).all():
+            continue
+        res = problem.evaluate_block(j, j + 1)
+        sel = res.reason[branches][:, 0, :] == Reason.JOINT_LIMIT  # (B, M)
+        qs = res.q[branches][:, :, 0, :].transpose(0, 2, 1)[sel]  # (n, 6)
+        jj = kernel.first_failing_joint(problem.kp, qs)
+        joints.update(names[int(k)] for k in jj[jj >= 0])
+        total += int(sel.size)
+    binds = ""
+    if joints:
+        name, count = joints.most_common(1)[0]
+        binds = (
+            f"; the joint that binds: {name}, beyond its limit at {count / max(total, 1):.0%} of the "
+            f"candidates of {len(sample)} infeasible points"
+        )
+    cell_arg = f" --cell {cell.source}" if cell.source else ""
+    command = f"postproc place {problem.toolpath.source}{cell_arg}"
+    return f"{where}{binds}; to find a placement of the part that reaches it: {command}"
 
 
 def failure_plan(

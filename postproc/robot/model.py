@@ -19,6 +19,7 @@ from postproc.robot.clearance import ClearanceSpec
 
 if TYPE_CHECKING:
     from postproc.collision.setup import CollisionSetup
+    from postproc.place.space import PlacementSpace
     from postproc.robot.capsules import LinkCapsules
 
 VENDORS = ("kuka", "abb", "generic")
@@ -168,6 +169,7 @@ class Cell:
     spline_segments: int = 100  # KUKA: most segments in one SPLINE block
     clearance: ClearanceSpec = field(default_factory=ClearanceSpec)  # keep-out, home, tool change
     collision: CollisionSetup | None = None  # tool solids, obstacles (postproc.collision.setup)
+    placement: PlacementSpace | None = None  # where ``postproc place`` may put the part
 
     def __post_init__(self) -> None:
         if self.krl_motion not in ("lin", "spline"):
