@@ -411,3 +411,11 @@ def test_the_programme_in_small_batches_gives_the_same_plan(monkeypatch):
     np.testing.assert_array_equal(whole.q, alone.q)
     for name, b in whole.baselines.items():
         np.testing.assert_array_equal(b.gamma, alone.baselines[name].gamma)
+
+
+@pytest.mark.parametrize("deg", [0.01, 0.049, 181.0])
+def test_a_gamma_step_outside_its_bounds_is_refused_before_any_work(deg):
+    from postproc.optimise.problem import build_problem
+
+    with pytest.raises(ValueError, match=r"gamma_step must be in \[0.05°, 180°\], got "):
+        build_problem(wavy_path(n=4), make_cell(), gamma_step=np.deg2rad(deg))
