@@ -44,8 +44,8 @@ from postproc.robot.model import Cell
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def make_cell() -> Cell:
-    path = ROOT / "samples" / "cells" / "kr500_spindle.toml"
+def make_cell(root: Path = ROOT) -> Cell:
+    path = root / "samples" / "cells" / "kr500_spindle.toml"
     if path.exists():
         from postproc.robot.cell import load_cell
 
@@ -204,12 +204,13 @@ def memory_child(n: int, budget_gib: float = 0.0) -> None:
     """``optimise`` on ``make_path(n)``; prints one JSON line: seconds, peak RSS, κ min (or the
     error when the run is refused). Imports only what every revision of the optimiser has, so
     that the child runs against a previous revision's source tree too (``--baseline``)."""
+    import postproc
     from postproc.errors import PostprocError
     from postproc.optimise import search
 
     if budget_gib:
         search.memory_limit = lambda: int(budget_gib * 2**30)  # type: ignore[assignment]
-    cell = make_cell()
+    cell = make_cell(Path(postproc.__file__).resolve().parents[1])  # the cell file of the tree under test
     tp = make_path(n)
     t0 = time.perf_counter()
     try:

@@ -50,22 +50,30 @@ def _batches(
     return out
 
 
-Solved = dict[tuple[int, int, int], tuple[float, NDArray[np.int64] | None, NDArray[np.bool_] | None]]
+#: programme results by ``(lo, hi, branch)``: value, γ path ``(L,)`` and packed reach (``sum`` only)
+Solved = dict[tuple[int, int, int], tuple[float, NDArray[np.int64] | None, NDArray[np.uint8] | None]]
+
+
+def unpack_reach(packed: NDArray[np.uint8], M: int) -> NDArray[np.bool_]:
+    """``(L, ceil(M / 8))`` bits -> ``(L, M)`` bool: the reachable γ of a solved segment (kept
+    packed: one bit instead of a byte per point, γ and branch while the rounds run)."""
+    return np.unpackbits(packed, axis=1, count=M).astype(bool)
 
 
 @dataclass(frozen=True)
 class Choice:
     """The branch per programme segment: ``segs`` the segments (``frames.dp_ranges``), ``branch
     (S,)``, ``tau`` the plan's worst κ for ``maxmin`` (else None), ``penalty`` the |Δγ| penalty per
-    grid step, and for ``sum`` the optimal γ path ``(L,)`` and the reachable γ ``(L, M)`` of every
-    solved ``(segment, branch)`` (``paths``, ``reach``; empty for ``maxmin``)."""
+    grid step, and for ``sum`` the optimal γ path ``(L,)`` and the reachable γ of every solved
+    ``(segment, branch)`` (``paths``; ``reach`` bit-packed along γ, ``(L, ceil(M / 8))`` uint8, see
+    ``unpack_reach``; both empty for ``maxmin``)."""
 
     segs: tuple[tuple[int, int], ...]
     branch: NDArray[np.int64]
     tau: float | None
     penalty: float
     paths: Mapping[tuple[int, int], NDArray[np.int64]]
-    reach: Mapping[tuple[int, int], NDArray[np.bool_]]
+    reach: Mapping[tuple[int, int], NDArray[np.uint8]]
 
 
 @dataclass(frozen=True)
@@ -106,7 +114,7 @@ def choose(
     bott = np.full((8, S_), -np.inf)
     ab = np.flatnonzero(alive)
     paths: dict[tuple[int, int], NDArray[np.int64]] = {}
-    reaches: dict[tuple[int, int], NDArray[np.bool_]] = {}
+    reaches: dict[tuple[int, int], NDArray[np.uint8]] = {}
 
     # a branch whose feasibility and masks equal its wrist twin's on a segment has the same
     # optimum (same κ): solve the distinct ones only
@@ -133,13 +141,14 @@ def choose(
 
     def solve(
         part: list[tuple[int, int]],
-    ) -> list[tuple[float, NDArray[np.int64] | None, NDArray[np.bool_] | None]]:
+    ) -> list[tuple[float, NDArray[np.int64] | None, NDArray[np.uint8] | None]]:
         # in batches of at most SOLVE_CELLS (point, γ) cells: the batch's κ copies and padded
         # arrays are the programme's working memory, bounded here instead of growing with the path
-        out: list[tuple[float, NDArray[np.int64] | None, NDArray[np.bool_] | None]] = []
+        out: list[tuple[float, NDArray[np.int64] | None, NDArray[np.uint8] | None]] = []
         for batch in _batches(part, segs, problem.M):
             data = [(st.kappa(b, *segs[si]), st.masks(b, *segs[si])) for si, b in batch]
-            out.extend(dp.solve_many(data, problem.D, penalty, problem.objective))
+            for v, pth, rch in dp.solve_many(data, problem.D, penalty, problem.objective):
+                out.append((v, pth, None if rch is None else np.packbits(rch, axis=1)))
         return out
 
     report(progress, "optimise", 0, S_)
@@ -267,7 +276,7 @@ def final_paths(problem: Problem, store: CandidateStore, choice: Choice) -> Fina
         path[lo + ov : hi] = pth[0][ov:]
         first[si] = pth[0][0]
         if (si, b) in choice.reach and not windup:
-            reach[lo + ov : hi] = choice.reach[si, b][ov:]
+            reach[lo + ov : hi] = unpack_reach(choice.reach[si, b], problem.M)[ov:]
         else:
             reach[lo + ov : hi] = dp.reachable(k[0], store.masks(b, lo, hi), problem.D)[ov:]
     return FinalPaths(path=path, reach=reach, first=first, warnings=tuple(warnings))
