@@ -16,7 +16,8 @@ from postproc.cl.reader import read_toolpath
 from postproc.cl.toolpath import FEED, RAPID, Operation, ToolPath
 from postproc.collision.setup import CollisionSetup, Obstacle
 from postproc.errors import PlacementError, UnreachableError
-from postproc.optimise.search import _Optimiser, optimise
+from postproc.optimise.problem import build_problem
+from postproc.optimise.search import optimise
 from postproc.place import coarse, evaluate, space
 from postproc.place.figures import plan_figures
 from postproc.place.search import Settings, place
@@ -94,11 +95,10 @@ def test_the_coarse_problem_is_the_optimisers_frames_moved_rigidly(toolpath, cel
     v = np.array([1.4, 0.35, 0.3, np.deg2rad(37.0), 0.0, 0.0])
     T = evaluate.pose(setup, v)
     p, R0, _ = coarse.placed(setup.problem, T)
-    opt = _Optimiser(toolpath, dataclasses.replace(cell, base_T_wobj=T), None, None, np.deg2rad(10.0), None)
-    opt.prepare()
+    problem = build_problem(toolpath, dataclasses.replace(cell, base_T_wobj=T), gamma_step=np.deg2rad(10.0))
     i = setup.sub.index
-    assert np.allclose(p, opt.path.p[i], atol=1e-12)
-    assert np.allclose(R0, opt.path.R0[i], atol=1e-12)
+    assert np.allclose(p, problem.p[i], atol=1e-12)
+    assert np.allclose(R0, problem.R0[i], atol=1e-12)
 
 
 def test_an_infeasible_placement_is_graded_towards_feasibility(toolpath, cell) -> None:  # type: ignore[no-untyped-def]

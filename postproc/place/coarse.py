@@ -4,7 +4,7 @@ module, so that it is easy to re-point when the optimiser's flow changes.
 
 What it uses (one implementation of each piece of maths, never a copy):
 
-* ``search._Optimiser(...).prepare()``, the optimiser's frames stage, run once with the part frame
+* ``optimise.problem.build_problem``, the optimiser's first stage, run once with the part frame
   as the base (``base_T_wobj = I``): tool tips, tool frames at γ = 0 (the parallel-transported γ
   reference), the index vectors, the segments and the joint-step limits of every point. A placement
   is a rigid motion of all of them: ``p → R p + t``, frames and vectors ``→ R ·``; the step limits
@@ -35,9 +35,10 @@ from numpy.typing import NDArray
 from postproc.cl.toolpath import ToolPath
 from postproc.motion.keepout import KeepOut
 from postproc.optimise import dp, kernel
+from postproc.optimise import problem as optimiser_problem
 from postproc.optimise.choose import PENALTY
 from postproc.optimise.plan import REASONS, Reason
-from postproc.optimise.search import THREADS, _Optimiser, gamma_grid
+from postproc.optimise.problem import gamma_grid
 from postproc.optimise.transitions import retract_lengths as _retract_lengths
 from postproc.place.subsample import Subsample, summed_steps
 from postproc.robot.model import Cell
@@ -62,7 +63,9 @@ def retract_lengths(
 
 def threads() -> int:
     """The optimiser's worker-thread setting (``POSTPROC_THREADS``)."""
-    return int(THREADS)
+    from postproc.optimise import search
+
+    return int(search.THREADS)
 
 
 @dataclass(frozen=True)
@@ -88,13 +91,22 @@ class PathFrames:
 def path_frames(
     toolpath: ToolPath, cell: Cell, index: str | None, objective: str | None, gamma_step: float
 ) -> PathFrames:
-    """The optimiser's frames stage on ``toolpath`` with the part frame as the robot base."""
-    opt = _Optimiser(
-        toolpath, dataclasses.replace(cell, base_T_wobj=np.eye(4)), index, objective, gamma_step, None
+    """The optimiser's problem stage on ``toolpath`` with the part frame as the robot base (the
+    same memory budget as a full run: a path the optimiser would refuse is refused here)."""
+    from postproc.optimise import search
+
+    problem = optimiser_problem.build_problem(
+        toolpath,
+        dataclasses.replace(cell, base_T_wobj=np.eye(4)),
+        index=index,
+        objective=objective,
+        gamma_step=gamma_step,
+        threads=search.THREADS,
+        memory_bytes=search.memory_limit(),
     )
-    opt.prepare()
     return PathFrames(
-        p=opt.path.p, R0=opt.path.R0, u=opt.path.u, segment=opt.seg, lim=opt.lim, warnings=tuple(opt.warnings)
+        p=problem.p, R0=problem.R0, u=problem.u, segment=problem.seg, lim=problem.lim,
+        warnings=problem.warnings,
     )
 
 
