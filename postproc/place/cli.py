@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import hashlib
-import io
 import math
 import sys
 import tomllib
@@ -21,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from postproc.errors import CellError, PostprocError
+from postproc.run import read_input
 
 EXIT_OK, EXIT_INPUT, EXIT_USAGE = 0, 1, 2
 
@@ -83,24 +83,6 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _read_input(name: str) -> tuple[Any, str, bytes]:
-    if name == "-":
-        raw = sys.stdin.buffer.read() if hasattr(sys.stdin, "buffer") else sys.stdin.read().encode()
-        try:
-            text = raw.decode("utf-8")
-        except UnicodeDecodeError:
-            text = raw.decode("latin-1")
-        stream = io.StringIO(text)
-        stream.name = "<stdin>"
-        return stream, "<stdin>", raw
-    path = Path(name)
-    if not path.exists():
-        raise PostprocError(f"{name}: no such file")
-    if path.is_dir():
-        raise PostprocError(f"{name}: is a directory, expected a CL file")
-    return path, name, path.read_bytes()
-
-
 def _load_cell(args: argparse.Namespace) -> tuple[Any, Path]:
     from postproc.robot.cell import default_cell_path, load_cell, with_robot
     from postproc.robot.library import load_robot
@@ -149,7 +131,7 @@ def run(args: argparse.Namespace, warned: list[str]) -> int:
     from postproc.place.text import summary
     from postproc.robot.cell import cell_from_dict
 
-    source, display, raw = _read_input(args.file)
+    source, display, raw = read_input(args.file)
     toolpath = read_toolpath(source)
     warned.extend(toolpath.warnings)
     cell, cell_path = _load_cell(args)
