@@ -100,7 +100,57 @@ def test_a_run_that_would_not_fit_in_memory_is_refused_before_it_allocates(
     assert code == 1
     msg = one_message(err)
     assert "10546 CL points on a γ grid of 7200 values (0.05°) need about" in msg
+    assert "more than the run's memory budget of 2.0 GiB" in msg
     assert "use a coarser γ step (--gamma-step or the cell's optimiser.gamma_step_deg)" in msg
+
+
+def test_a_long_path_of_short_segments_is_refused_as_a_whole() -> None:
+    """Segments that fit one by one, but a path whose whole-path parts (the γ map, the plan)
+    do not: the message gives the size of the run."""
+    import numpy as np
+
+    from postproc.optimise.problem import check_memory
+
+    tp = _bench().make_path(20000)  # 40 passes of 500 points, a rapid before each
+    with pytest.raises(ResourceError, match=(
+        r"generated-20000: 20000 CL points on a γ grid of 7200 values \(0.05°\) need about [0-9.]+ GiB, "
+        r"more than the run's memory budget of 2.0 GiB: use a coarser γ step"
+    )):
+        check_memory(tp, 7200, np.uint64, True, 2, 2 << 30)
+    check_memory(tp, 360, np.uint16, True, 2, 2 << 30)  # 1°: fits
+
+
+def test_a_single_segment_beyond_the_budget_is_named_with_its_points_and_lines() -> None:
+    """The programme needs a whole segment (the points between retracts) at once: one that does not
+    fit the budget is refused before anything is allocated, with where it is and what to change."""
+    import dataclasses
+
+    import numpy as np
+
+    from postproc.cl.toolpath import FEED, RAPID
+    from postproc.optimise.problem import check_memory
+
+    tp = _bench().make_path(20000)
+    kind = np.full(len(tp), FEED, np.int8)
+    kind[:2] = RAPID  # one rapid approach, then 19 998 cutting motions without a retract
+    tp = dataclasses.replace(tp, kind=kind, feed=np.where(kind == RAPID, np.nan, 2.0 / 60))
+    with pytest.raises(ResourceError) as err:
+        check_memory(tp, 7200, np.uint64, True, 2, 2 << 30)
+    assert str(err.value).startswith(
+        "generated-20000: the segment of CL points 2..20000 (lines 2..20000: 19999 motions without a "
+        "retract) needs about "
+    )
+    assert "more than the run's memory budget of 2.0 GiB: add a retract" in str(err.value)
+
+
+def _bench():  # the benchmark's path generator
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("bench_optimise", ROOT / "bench" / "bench_optimise.py")
+    assert spec and spec.loader
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
 
 
 def test_the_memory_estimate_follows_the_store() -> None:

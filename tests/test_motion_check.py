@@ -203,3 +203,21 @@ def test_a_long_rapid_through_the_wrist_singularity_is_refused_though_its_ends_a
     assert any(v.startswith(f"motion {j + 1} ") and "wrist singularity" in v for v in result.violations), (
         result.violations
     )
+
+
+def test_the_linear_moves_checked_in_small_chunks_give_the_same_result(
+    raster_plan: Plan, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The check samples the linear moves chunk by chunk (bounded memory on long paths); the
+    chunks must not change a figure or a finding, also where moves are refused."""
+    j = len(raster_plan) // 2
+    q = raster_plan.q.copy()
+    q[j, 5] += 2 * np.pi  # an arrival finding
+    bad = _reoriented(dataclasses.replace(raster_plan, q=q), j + 7, np.deg2rad(150.0))
+    whole = C.check(bad)
+    monkeypatch.setattr(C, "LIN_CHUNK", 5)
+    chunked = C.check(bad)
+    assert not whole.ok and whole.violations == chunked.violations
+    assert whole.reasons == chunked.reasons and whole.samples == chunked.samples
+    np.testing.assert_array_equal(whole.deviation, chunked.deviation)
+    np.testing.assert_array_equal(whole.clearance, chunked.clearance)

@@ -400,13 +400,21 @@ def test_thread_count_does_not_change_the_plan(monkeypatch):
 def test_the_programme_in_small_batches_gives_the_same_plan(monkeypatch):
     """``choose`` solves the segments in batches of bounded memory; the batch a segment is
     solved in must not change its optimum (each segment alone here, against all at once)."""
-    from postproc.optimise import choose
+    from postproc.optimise import choose, dp
 
     tp = wavy_path(n=90, rapid_every=30)
     whole = optimise(tp, make_cell())
     monkeypatch.setattr(choose, "SOLVE_CELLS", 1)
-    assert len(choose._batches([(0, 0), (1, 0)], [(0, 30), (30, 60)], 360)) == 2
+    sizes: list[int] = []
+    solve_many = dp.solve_many
+
+    def counted(data, *args):
+        sizes.append(len(data))
+        return solve_many(data, *args)
+
+    monkeypatch.setattr(dp, "solve_many", counted)
     alone = optimise(tp, make_cell())
+    assert sizes and max(sizes) == 1
     np.testing.assert_array_equal(whole.gamma, alone.gamma)
     np.testing.assert_array_equal(whole.q, alone.q)
     for name, b in whole.baselines.items():
@@ -419,3 +427,57 @@ def test_a_gamma_step_outside_its_bounds_is_refused_before_any_work(deg):
 
     with pytest.raises(ValueError, match=r"gamma_step must be in \[0.05°, 180°\], got "):
         build_problem(wavy_path(n=4), make_cell(), gamma_step=np.deg2rad(deg))
+
+
+def _windup_path():
+    bench = _bench_module()
+    tp = bench.make_path(600)
+    kind = np.full(len(tp), FEED, np.int8)
+    kind[0] = RAPID
+    return dataclasses.replace(tp, kind=kind, feed=np.where(kind == RAPID, np.nan, 2.0 / 60))
+
+
+def _windowed(monkeypatch, cache_bytes: int) -> None:
+    from postproc.optimise import store
+
+    monkeypatch.setattr(store, "WHOLE_STORE_BYTES", 0)
+    monkeypatch.setattr(store, "WINDOW_CACHE_BYTES", cache_bytes)
+
+
+@pytest.mark.parametrize(
+    "case",
+    ["sum", "maxmin", "branch_change", "windup_sum", "windup_maxmin"],
+)
+def test_a_store_evaluated_window_by_window_gives_the_same_plan(monkeypatch, case):
+    """Paths of any length: a ``WindowedStore`` (candidates evaluated again per window, with a
+    cache smaller than one segment here, so that every read evaluates again) must give the plan,
+    the γ map and the baselines of the whole store, also where retracts forbid γ and where a
+    wind-up seam rewrites masks."""
+    objective = "maxmin" if "maxmin" in case else "sum"
+    cons = Constraints(allow_branch_change=True) if case == "branch_change" else None
+    tp = _windup_path() if case.startswith("windup") else wavy_path(n=90, rapid_every=30)
+    cell = make_cell() if cons is None else make_cell(constraints=cons)
+    whole = optimise(tp, cell, objective=objective)
+    _windowed(monkeypatch, 1)
+    win = optimise(tp, cell, objective=objective)
+    for field in ("gamma", "q", "kappa", "branch", "map_kappa", "map_reason"):
+        np.testing.assert_array_equal(getattr(whole, field), getattr(win, field))
+    assert whole.warnings == win.warnings
+    from postproc.optimise.safe import _key
+
+    assert [_key(t) for t in whole.transitions] == [_key(t) for t in win.transitions]
+    for name, b in whole.baselines.items():
+        np.testing.assert_array_equal(b.gamma, win.baselines[name].gamma)
+
+
+def test_an_unreachable_path_is_reported_the_same_from_a_windowed_store(monkeypatch):
+    bw = np.eye(4)
+    bw[:3, 3] = [4.5, 0.0, 0.3]
+    with pytest.raises(UnreachableError) as whole:
+        optimise(wavy_path(n=20), make_cell(base_T_wobj=bw))
+    _windowed(monkeypatch, 1 << 20)
+    with pytest.raises(UnreachableError) as win:
+        optimise(wavy_path(n=20), make_cell(base_T_wobj=bw))
+    assert str(whole.value) == str(win.value)
+    assert whole.value.plan is not None and win.value.plan is not None
+    np.testing.assert_array_equal(whole.value.plan.map_reason, win.value.plan.map_reason)

@@ -54,6 +54,8 @@ UNKNOWN_START_CLEARANCE = 0.0
 SINGULARITY_SHARE = 0.5
 #: Shown per kind of violation, the rest counted.
 SHOWN = 5
+#: linear moves sampled at a time (about 6 kB each of working memory, with their samples)
+LIN_CHUNK = 8192
 
 
 @dataclass(frozen=True)
@@ -344,18 +346,22 @@ def check(
     total = 0
     # -- linear moves -----------------------------------------------------------------------------
     lin = np.flatnonzero(~mv.joint & np.isfinite(mv.T_start[:, 0, 0]) & chosen)
-    if lin.size:
-        Ta, Tb = mv.T_start[lin], mv.T_end[lin]
+    carry = False  # the last sample of the chunk before was unreachable (``_check_lin_axes``)
+    # in chunks of LIN_CHUNK moves: the samples' poses and IK are the check's working memory,
+    # bounded here instead of growing with the path (each move lies within one chunk)
+    for c0 in range(0, lin.size, LIN_CHUNK):
+        part = lin[c0 : c0 + LIN_CHUNK]
+        Ta, Tb = mv.T_start[part], mv.T_end[part]
         pieces = S.lin_pieces(Ta, Tb)
         big = pieces > S.MAX_SAMPLES
         for i in np.flatnonzero(big).tolist():
-            flag("size", int(lin[i]), f"too long to sample ({pieces[i]} pieces)")
+            flag("size", int(part[i]), f"too long to sample ({pieces[i]} pieces)")
         pieces = np.minimum(pieces, S.MAX_SAMPLES)
         smp = S.fractions(pieces)
         total += smp.s.size
         T = S.lin_poses(Ta, Tb, smp)  # (S, 4, 4)
         tip = T[:, :3, 3]
-        k_of = lin[smp.move]
+        k_of = part[smp.move]
         d = np.full(smp.s.size, np.nan)
         seg = mv.ref[k_of] == 1
         if seg.any():
@@ -365,18 +371,18 @@ def check(
             a, u = mv.ref_a[k_of[ray]], mv.ref_b[k_of[ray]]
             far = a + u * 1e3  # a 1 km ray: the segment formula then measures the ray
             d[ray] = S.point_segment_distance(tip[ray], a, far)
-        has_ref = mv.ref[lin] > 0
-        dev = np.full(lin.size, np.nan)
+        has_ref = mv.ref[part] > 0
+        dev = np.full(part.size, np.nan)
         if np.isfinite(d).any():
-            dmax = np.full(lin.size, -np.inf)
+            dmax = np.full(part.size, -np.inf)
             np.maximum.at(dmax, smp.move[np.isfinite(d)], d[np.isfinite(d)])
             dev = np.where(has_ref, dmax, np.nan)
-        deviation[lin] = dev
-        for i in np.flatnonzero(has_ref & (dev > tolerance[lin])).tolist():
-            k = int(lin[i])
+        deviation[part] = dev
+        for i in np.flatnonzero(has_ref & (dev > tolerance[part])).tolist():
+            k = int(part[i])
             flag("deviation", k, f"the tool tip leaves its path by {dev[i] * 1000:.3f} mm "
                  f"(tolerance {tolerance[k] * 1000:.3f} mm)")
-        _check_lin_axes(plan, mv, lin, smp, T, flag)
+        carry = _check_lin_axes(plan, mv, part, smp, T, flag, carry)
     # -- added linear moves at the clear height: their body must stay out of the keep-out volume -----
     body, radii = K.body_points(cell.flange_T_tcp, spec)
     wTb: F64 = np.asarray(np.linalg.inv(cell.base_T_wobj), dtype=float)
@@ -474,8 +480,12 @@ def body_clearance(
     return out, tips
 
 
-def _check_lin_axes(plan: Plan, mv: MoveTable, lin: I64, smp: S.Samples, T: F64, flag: Any) -> None:
-    """IK branch, reach, limits, singularities, axis speeds and arrival of the linear moves."""
+def _check_lin_axes(
+    plan: Plan, mv: MoveTable, lin: I64, smp: S.Samples, T: F64, flag: Any, carry: bool = False
+) -> bool:
+    """IK branch, reach, limits, singularities, axis speeds and arrival of the linear moves;
+    ``carry``: the sample before the first one (the chunk before's last) was unreachable. Returns
+    whether the last sample is unreachable (the next chunk's ``carry``)."""
     cell = plan.cell
     robot = cell.robot
     c = cell.constraints
@@ -492,6 +502,7 @@ def _check_lin_axes(plan: Plan, mv: MoveTable, lin: I64, smp: S.Samples, T: F64,
     d[bad] = 0.0
     after_bad = np.zeros(smp.s.size, dtype=bool)
     after_bad[np.minimum(np.flatnonzero(bad) + 1, smp.s.size - 1)] = True
+    after_bad[0] |= carry
     d[after_bad & ~bad] = 0.0  # no step across an unreachable stretch (reported below)
     cs = np.cumsum(d, axis=0)
     base = cs[smp.first] - d[smp.first]
@@ -551,6 +562,7 @@ def _check_lin_axes(plan: Plan, mv: MoveTable, lin: I64, smp: S.Samples, T: F64,
         j = int(np.argmax(off[i]))
         flag("arrival", int(lin[i]), f"the linear move arrives with {robot.joint_names[j]} = "
              f"{np.rad2deg(arrive[i, j]):.2f}°, the plan has {np.rad2deg(mv.q_end[lin][i, j]):.2f}°")
+    return bool(bad[-1]) if bad.size else carry
 
 
 def _per_move(mask: NDArray[np.bool_], smp: S.Samples, lin: I64, flag: Any, kind: str, text: Any) -> None:

@@ -32,26 +32,10 @@ PENALTY = 1e-4  # |Δγ| penalty per grid step, as a fraction of the median feas
 SOLVE_CELLS = 1 << 23
 
 
-def _batches(
-    jobs: list[tuple[int, int]], segs: list[tuple[int, int]], M: int
-) -> list[list[tuple[int, int]]]:
-    """``jobs`` (segment index, branch) cut, in their order, into runs of at most ``SOLVE_CELLS``
-    cells (a longer segment alone in its batch)."""
-    out: list[list[tuple[int, int]]] = []
-    cells = 0
-    for job in jobs:
-        lo, hi = segs[job[0]]
-        size = (hi - lo) * M
-        if not out or cells + size > SOLVE_CELLS:
-            out.append([])
-            cells = 0
-        out[-1].append(job)
-        cells += size
-    return out
-
-
-#: programme results by ``(lo, hi, branch)``: value, γ path ``(L,)`` and packed reach (``sum`` only)
-Solved = dict[tuple[int, int, int], tuple[float, NDArray[np.int64] | None, NDArray[np.uint8] | None]]
+#: one programme's result: value, γ path ``(L,)`` and packed reach (``sum`` only)
+Result = tuple[float, NDArray[np.int64] | None, NDArray[np.uint8] | None]
+#: programme results by ``(lo, hi, branch)``
+Solved = dict[tuple[int, int, int], Result]
 
 
 def unpack_reach(packed: NDArray[np.uint8], M: int) -> NDArray[np.bool_]:
@@ -116,51 +100,70 @@ def choose(
     paths: dict[tuple[int, int], NDArray[np.int64]] = {}
     reaches: dict[tuple[int, int], NDArray[np.uint8]] = {}
 
-    # a branch whose feasibility and masks equal its wrist twin's on a segment has the same
-    # optimum (same κ): solve the distinct ones only
-    jobs: list[tuple[int, int]] = []
-    same: dict[tuple[int, int], int] = {}
-    for si, (lo, hi) in enumerate(segs):
-        uniq: list[int] = []
-        for b in ab.tolist():
-            t = b - 1
-            if (
-                b % 2 == 1
-                and t in uniq
-                and np.array_equal(st.feasible(b, lo, hi), st.feasible(t, lo, hi))
-                and np.array_equal(st.masks(b, lo, hi), st.masks(t, lo, hi))
-            ):
-                same[si, b] = t
-            else:
-                uniq.append(b)
-        jobs.extend((si, b) for b in uniq)
-
     memo: Solved = {} if solved is None else solved
-    known = [(si, b) for si, b in jobs if (*segs[si], b) in memo]
-    jobs = [(si, b) for si, b in jobs if (*segs[si], b) not in memo]
+    def solve(part: list[int]) -> tuple[list[tuple[int, int]], dict[tuple[int, int], int], list[Result]]:
+        # segment by segment (each segment's candidates read once: a windowed store evaluates
+        # them again), the programmes in batches of at most SOLVE_CELLS (point, γ) cells: the
+        # batch's κ copies and padded arrays are the programme's working memory, bounded here
+        # instead of growing with the path. A branch whose feasibility and masks equal its
+        # wrist twin's on a segment has the same optimum (same κ): only the distinct ones are
+        # solved, and those solved in earlier calls are reused.
+        uniq_jobs: list[tuple[int, int]] = []
+        twins: dict[tuple[int, int], int] = {}
+        new: dict[tuple[int, int], Result] = {}
+        todo: list[tuple[int, int]] = []
+        data: list[tuple[NDArray[np.float32], NDArray[np.unsignedinteger]]] = []
+        cells = 0
 
-    def solve(
-        part: list[tuple[int, int]],
-    ) -> list[tuple[float, NDArray[np.int64] | None, NDArray[np.uint8] | None]]:
-        # in batches of at most SOLVE_CELLS (point, γ) cells: the batch's κ copies and padded
-        # arrays are the programme's working memory, bounded here instead of growing with the path
-        out: list[tuple[float, NDArray[np.int64] | None, NDArray[np.uint8] | None]] = []
-        for batch in _batches(part, segs, problem.M):
-            data = [(st.kappa(b, *segs[si]), st.masks(b, *segs[si])) for si, b in batch]
-            for v, pth, rch in dp.solve_many(data, problem.D, penalty, problem.objective):
-                out.append((v, pth, None if rch is None else np.packbits(rch, axis=1)))
-        return out
+        def flush() -> None:
+            nonlocal cells
+            for job, (v, pth, rch) in zip(
+                todo, dp.solve_many(data, problem.D, penalty, problem.objective), strict=True
+            ):
+                new[job] = (v, pth, None if rch is None else np.packbits(rch, axis=1))
+            todo.clear()
+            data.clear()
+            cells = 0
+
+        for si in part:
+            lo, hi = segs[si]
+            uniq: list[int] = []
+            for b in ab.tolist():
+                t = b - 1
+                if (
+                    b % 2 == 1
+                    and t in uniq
+                    and np.array_equal(st.feasible(b, lo, hi), st.feasible(t, lo, hi))
+                    and np.array_equal(st.masks(b, lo, hi), st.masks(t, lo, hi))
+                ):
+                    twins[si, b] = t
+                else:
+                    uniq.append(b)
+            for b in uniq:
+                uniq_jobs.append((si, b))
+                if (lo, hi, b) in memo:
+                    continue
+                size = (hi - lo) * problem.M
+                if todo and cells + size > SOLVE_CELLS:
+                    flush()
+                todo.append((si, b))
+                data.append((st.kappa(b, lo, hi), st.masks(b, lo, hi)))
+                cells += size
+        if todo:
+            flush()
+        results = [new[job] if job in new else memo[(*segs[job[0]], job[1])] for job in uniq_jobs]
+        return uniq_jobs, twins, results
 
     report(progress, "optimise", 0, S_)
-    # split the jobs over the worker threads (balanced by points)
+    # split the segments over the worker threads (balanced by points)
     threads = problem.threads
-    order = sorted(range(len(jobs)), key=lambda i: segs[jobs[i][0]][1] - segs[jobs[i][0]][0])
-    parts = [[jobs[i] for i in order[w::threads]] for w in range(threads)]
+    order = sorted(range(S_), key=lambda si: segs[si][1] - segs[si][0])
+    parts = [order[w::threads] for w in range(threads)]
+    same: dict[tuple[int, int], int] = {}
     with ThreadPoolExecutor(max_workers=threads) as pool:
-        solved_now = list(zip(parts, pool.map(solve, parts), strict=True))
-    for si, b in known:
-        solved_now.append(([(si, b)], [memo[(*segs[si], b)]]))
-    for part, results in solved_now:
+        solved_now = list(pool.map(solve, parts))
+    for part, twins, results in solved_now:
+        same.update(twins)
         for (si, b), (v, pth, rch) in zip(part, results, strict=True):
             memo[(*segs[si], b)] = (v, pth, rch)
             if problem.objective == "maxmin":

@@ -10,7 +10,9 @@ is not feasible at the points that must retract (docs/method.md §8).
 
 from __future__ import annotations
 
+import threading
 import time
+from collections import OrderedDict
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -18,9 +20,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from postproc.optimise import dp, kernel, transitions
+from postproc.optimise import store as store_mod
 from postproc.optimise.plan import Reason
 from postproc.optimise.problem import Problem, Progress, Timings, report
-from postproc.optimise.store import CandidateStore
+from postproc.optimise.store import F32, CandidateStore
 
 
 @dataclass(frozen=True)
@@ -75,7 +78,10 @@ def evaluate(
     problem: Problem, timings: Timings | None = None, progress: Progress | None = None
 ) -> CandidateStore:
     """κ, reasons and transition masks of every candidate (see the module docstring); calls
-    ``progress("evaluate", done, total)`` per block."""
+    ``progress("evaluate", done, total)`` per block. A path whose whole store would exceed
+    ``store.WHOLE_STORE_BYTES`` gets a ``WindowedStore`` (``evaluate_windowed``)."""
+    if store_mod.windowed(problem.n, problem.M, problem.mask_dtype, problem.share_masks):
+        return evaluate_windowed(problem, timings, progress)
     store = CandidateStore(problem.n, problem.M, problem.mask_dtype, problem.share_masks)
     blocks = list(problem.blocks())
     with ThreadPoolExecutor(max_workers=problem.threads) as pool:
@@ -101,3 +107,154 @@ def forbid_unsafe_retracts(problem: Problem, store: CandidateStore, timings: Tim
         store.forbid(j, why)
     if timings is not None:
         timings.tick("transitions", t0)
+
+
+class WindowedStore(CandidateStore):
+    """The ``CandidateStore`` reading interface over windows of points evaluated on demand
+    (docs/method.md §5.5, memory): a request ``(lo, hi)`` is served from a cached window that
+    contains it, else the points lo..hi are evaluated again (``evaluate_block``, the point before
+    included for the masks) into a small ``CandidateStore`` of their own; at most
+    ``cache_bytes`` of windows are kept. What the whole-path stages need is kept from the first
+    pass: the live branches and the κ sample of ``kappa_scale``. The writes (``forbid``,
+    ``set_masks``) are recorded and applied to every window made afterwards, so a window
+    evaluated again reads exactly as the whole store would."""
+
+    def __init__(self, problem: Problem, cache_bytes: int | None = None) -> None:
+        self.n, self.M = problem.n, problem.M
+        self.mask_dtype = problem.mask_dtype
+        self.share_masks = problem.share_masks
+        self.q_cache = [None] * 4  # the baselines compute joint values again
+        self.mask_edits = 0
+        self._problem = problem
+        self._cache_bytes = store_mod.WINDOW_CACHE_BYTES if cache_bytes is None else cache_bytes
+        self._windows: OrderedDict[tuple[int, int], CandidateStore] = OrderedDict()
+        self._lock = threading.Lock()
+        self._alive = np.zeros(8, dtype=bool)
+        self._sample: list[list[NDArray[np.float32]]] = [[] for _ in range(4)]
+        self._forbids: list[tuple[int, NDArray[np.uint8]]] = []
+        self._edits: list[tuple[int, int, int, NDArray[np.unsignedinteger]]] = []
+
+    # -- the first pass -----------------------------------------------------------------------
+    def note(self, lo: int, hi: int, res: kernel.BlockResult) -> None:
+        """Keep the summary of evaluated points lo..hi: live branches, rows of the κ sample."""
+        feasible = (res.reason == Reason.FEASIBLE).reshape(8, -1).any(axis=1)
+        step = max(1, self.n // 2000)
+        rows = np.arange(-lo % step, hi - lo, step)
+        with self._lock:
+            self._alive |= feasible
+            for a in range(4):
+                ak = res.arm_kappa[a]
+                if not (feasible[2 * a] or feasible[2 * a + 1]) or np.isnan(ak).all():
+                    continue
+                self._sample[a].append(np.asarray(ak[rows], dtype=np.float32))
+
+    def alive(self) -> NDArray[np.bool_]:
+        return self._alive.copy()
+
+    def kappa_scale(self) -> float:
+        # the same rows and the same NaN as the whole store's sample (an arm is allocated where
+        # it is feasible somewhere; its rows of the blocks where it is not stay NaN)
+        vals = [np.concatenate(s) for s in self._sample if s]
+        if not vals:
+            return 1.0
+        v = np.concatenate([x.ravel() for x in vals])
+        v = v[np.isfinite(v)]
+        return float(np.median(v)) if v.size else 1.0
+
+    # -- windows ------------------------------------------------------------------------------
+    def window(self, lo: int, hi: int) -> tuple[int, CandidateStore]:
+        """``(first point, store)`` of a window that holds points lo..hi."""
+        with self._lock:
+            for (wlo, whi), w in self._windows.items():
+                if wlo <= lo and hi <= whi:
+                    self._windows.move_to_end((wlo, whi))
+                    return wlo, w
+        p = self._problem
+        w = CandidateStore(hi - lo, self.M, self.mask_dtype, p.share_masks)
+        w._q_budget = 0
+        for blo in range(lo, hi, p.block):
+            out = evaluate_block(p, blo, min(hi, blo + p.block))
+            res = out.result
+            w.put(blo - lo, out.hi - lo, res.reason, res.arm_kappa, out.masks, None, out.feasible)
+        with self._lock:
+            for j, why in self._forbids:
+                if lo <= j < hi:
+                    w.forbid(j - lo, why)
+            for b, elo, ehi, values in self._edits:
+                a, z = max(lo, elo), min(hi, ehi)
+                if a < z:
+                    w.set_masks(b, a - lo, z - lo, values[a - elo : z - elo])
+            self._windows[lo, hi] = w
+            size = 0
+            drop = []
+            for key in reversed(self._windows):  # the newest first
+                size += _nbytes(self._windows[key])
+                if size > self._cache_bytes and key != (lo, hi):
+                    drop.append(key)
+            for key in drop:
+                del self._windows[key]
+        return lo, w
+
+    def forbid(self, j: int, reason: NDArray[np.uint8]) -> None:
+        with self._lock:
+            self._forbids.append((j, reason.copy()))
+            for (wlo, whi), w in self._windows.items():
+                if wlo <= j < whi:
+                    w.forbid(j - wlo, reason)
+
+    def set_masks(self, b: int, lo: int, hi: int, values: NDArray[np.unsignedinteger]) -> None:
+        with self._lock:
+            self._edits.append((b, lo, hi, values.copy()))
+            self.share_masks = False
+            for (wlo, whi), w in self._windows.items():
+                a, z = max(lo, wlo), min(hi, whi)
+                if a < z:
+                    w.set_masks(b, a - wlo, z - wlo, values[a - lo : z - lo])
+        self.mask_edits += 1
+
+    # -- reading ------------------------------------------------------------------------------
+    def reasons(self, lo: int, hi: int) -> NDArray[np.uint8]:
+        wlo, w = self.window(lo, hi)
+        return w.reason[:, lo - wlo : hi - wlo]
+
+    def feasible(self, b: int, lo: int, hi: int) -> NDArray[np.bool_]:
+        wlo, w = self.window(lo, hi)
+        return w.feasible(b, lo - wlo, hi - wlo)
+
+    def kappa(self, b: int, lo: int = 0, hi: int | None = None) -> F32:
+        hi = self.n if hi is None else hi
+        wlo, w = self.window(lo, hi)
+        return w.kappa(b, lo - wlo, hi - wlo)
+
+    def masks(self, b: int, lo: int = 0, hi: int | None = None) -> NDArray[np.unsignedinteger]:
+        hi = self.n if hi is None else hi
+        wlo, w = self.window(lo, hi)
+        return w.masks(b, lo - wlo, hi - wlo)
+
+
+def _nbytes(w: CandidateStore) -> int:
+    arrays = [w.reason, *w.arm_kappa, *w._masks]
+    return sum(a.nbytes for a in arrays if a is not None)
+
+
+def evaluate_windowed(
+    problem: Problem, timings: Timings | None = None, progress: Progress | None = None
+) -> WindowedStore:
+    """The first pass of a ``WindowedStore``: every block through the kernel once (no masks), for
+    the live branches and the κ sample; the candidates themselves are evaluated again per window
+    when a later stage reads them."""
+    store = WindowedStore(problem)
+    blocks = list(problem.blocks())
+
+    def one(b: tuple[int, int]) -> tuple[int, int, kernel.BlockResult, dict[str, float]]:
+        timing: dict[str, float] = {}
+        return (*b, problem.evaluate_block(*b, timing=timing), timing)
+
+    with ThreadPoolExecutor(max_workers=problem.threads) as pool:
+        for done, (lo, hi, res, timing) in enumerate(pool.map(one, blocks)):
+            store.note(lo, hi, res)
+            if timings is not None:
+                for k, v in timing.items():
+                    timings.add(k, v)
+            report(progress, "evaluate", done + 1, len(blocks))
+    return store

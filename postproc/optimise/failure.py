@@ -29,17 +29,20 @@ def raise_unreachable(
     """No feasible plan on the programme's segments ``segs``: name the CL points that have no
     usable γ on the branch that gets furthest (or on any branch when branch changes are allowed).
     ``warnings`` and ``seconds`` go into the failure plan (its γ map is the user's diagnosis)."""
-    feas = store.reason == Reason.FEASIBLE  # (8, N, M)
+    n = problem.n
+    point_feas = np.zeros((8, n), dtype=bool)  # (8, N) a feasible γ at the point, per branch
+    for lo in range(0, n, problem.block):
+        hi = min(n, lo + problem.block)
+        point_feas[:, lo:hi] = (store.reasons(lo, hi) == Reason.FEASIBLE).any(axis=2)
     allowed_any = problem.cell.constraints.allow_branch_change
     if allowed_any:
         branches = list(range(8))
     else:
-        counts = feas.any(axis=2).sum(axis=1)
+        counts = point_feas.sum(axis=1)
         branches = [int(np.argmax(counts))]
     points: list[InfeasiblePoint] = []
     bad_idx: list[int] = []
-    n = problem.n
-    point_ok: NDArray[np.bool_] = np.asarray(feas[branches].any(axis=(0, 2)), dtype=bool)  # (N,)
+    point_ok: NDArray[np.bool_] = np.asarray(point_feas[branches].any(axis=0), dtype=bool)  # (N,)
     reach_ok = np.ones(n, dtype=bool)
     for lo, hi in segs:
         rr = np.zeros(hi - lo, dtype=bool)
@@ -82,7 +85,7 @@ def placement_hint(problem: Problem, store: CandidateStore, bad: list[int], bran
     joints: Counter[str] = Counter()
     total = 0
     for j in sample:
-        if (store.reason[branches, j] != Reason.JOINT_LIMIT).all():
+        if (store.reasons(j, j + 1)[branches, 0] != Reason.JOINT_LIMIT).all():
             continue
         res = problem.evaluate_block(j, j + 1)
         sel = res.reason[branches][:, 0, :] == Reason.JOINT_LIMIT  # (B, M)
@@ -115,7 +118,10 @@ def failure_plan(
     feasible but no path through the neighbours reaches it."""
     n, m = problem.n, problem.M
     st = store
-    feas_count = (st.reason[branches] == Reason.FEASIBLE).sum(axis=2)  # (B, N)
+    feas_count = np.zeros((len(branches), n), dtype=np.int64)  # (B, N)
+    for lo in range(0, n, problem.block):
+        hi = min(n, lo + problem.block)
+        feas_count[:, lo:hi] = (store.reasons(lo, hi)[branches] == Reason.FEASIBLE).sum(axis=2)
     branch = np.asarray(branches, dtype=np.int64)[np.argmax(feas_count, axis=0)]  # (N,)
     reach = np.ones((n, m), dtype=bool)
     for lo, hi in segs:
@@ -157,7 +163,7 @@ def reason_text(problem: Problem, store: CandidateStore, j: int, branches: list[
             f"joint step: no γ within Δγ_max {np.rad2deg(c.dgamma_max):.1f}° of the previous point's "
             f"that keeps every joint within {c.joint_speed_fraction:.0%} of its speed at {speed}"
         )
-    codes = store.reason[branches, j].ravel()
+    codes = store.reasons(j, j + 1)[branches, 0].ravel()
     cnt = Counter(codes.tolist())
     parts = []
     unit = "γ" if len(branches) == 1 else "(γ, branch)"

@@ -9,6 +9,9 @@ from numpy.typing import NDArray
 from postproc.optimise.plan import Reason
 from postproc.optimise.store import CandidateStore
 
+#: points per read of the store (a ``WindowedStore`` evaluates a chunk outside its windows again)
+CHUNK = 4096
+
 
 def gamma_map(
     store: CandidateStore, branch: NDArray[np.int64], reach: NDArray[np.bool_]
@@ -18,8 +21,12 @@ def gamma_map(
     n = branch.size
     map_kappa = np.empty((n, store.M), dtype=np.float32)
     starts = np.flatnonzero(np.r_[True, np.diff(branch) != 0]) if n else np.zeros(0, dtype=np.int64)
+    map_reason = np.empty((n, store.M), dtype=np.uint8)
     for lo, hi in zip(starts.tolist(), [*starts[1:].tolist(), n], strict=True):
-        map_kappa[lo:hi] = store.kappa(int(branch[lo]), lo, hi)
-    map_reason = store.reason[branch, np.arange(n)]  # (N, M) copy
+        for a in range(lo, hi, CHUNK):  # in chunks: a windowed store evaluates them again
+            z = min(hi, a + CHUNK)
+            b = int(branch[lo])
+            map_kappa[a:z] = store.kappa(b, a, z)
+            map_reason[a:z] = store.reasons(a, z)[b]
     map_reason[(map_reason == Reason.FEASIBLE) & ~reach] = Reason.JOINT_STEP
     return map_kappa, map_reason

@@ -25,7 +25,7 @@ from postproc.errors import CellError, ResourceError
 from postproc.motion import keepout as keepout_mod
 from postproc.motion.keepout import KeepOut
 from postproc.optimise import dp, frames, kernel, transitions
-from postproc.optimise.store import estimate_bytes
+from postproc.optimise.store import BASE_BYTES, estimate_bytes, segment_bytes, windowed
 from postproc.robot.model import OBJECTIVES, Cell
 
 F64 = NDArray[np.float64]
@@ -228,6 +228,49 @@ def index_vectors(
     return None
 
 
+def check_memory(
+    toolpath: ToolPath,
+    M: int,
+    mask_dtype: type[np.unsignedinteger],
+    share: bool,
+    threads: int,
+    memory_bytes: int | None,
+) -> None:
+    """Refuse, before anything is allocated, a run whose memory estimate (``store.estimate_bytes``)
+    exceeds the budget ``memory_bytes`` (None: no budget): a single segment too long for it
+    is named with its CL points and lines; else the whole run with its size and what to change."""
+    if memory_bytes is None:
+        return
+    n = len(toolpath)
+    # the programme's segments (the points between hard breaks, cut at the reconfiguration points)
+    cand = frames.reconfiguration_candidates(toolpath).tolist()
+    ranges = frames.dp_ranges(frames.segments(toolpath), cand)
+    sizes = [hi - lo for lo, hi in ranges] or [0]
+    longest = max(sizes)
+    budget = f"the run's memory budget of {memory_bytes / 2**30:.1f} GiB"
+    grid = f"a γ grid of {M} values ({360 / M:g}°)"
+    if windowed(n, M, mask_dtype, share):
+        one = BASE_BYTES + segment_bytes(longest, M, mask_dtype, share)
+        if one > memory_bytes:
+            lo, hi = ranges[sizes.index(longest)]
+            hi -= 1
+            lines = toolpath.line
+            raise ResourceError(
+                f"{toolpath.source}: the segment of CL points {lo + 1}..{hi + 1} (lines "
+                f"{int(lines[lo])}..{int(lines[hi])}: {longest} motions without a retract) needs about "
+                f"{one / 2**30:.1f} GiB on {grid}, more than {budget}: add a retract (a rapid move "
+                "clear of the part) in the CAM program, split the CL file there, or use a coarser "
+                "γ step (--gamma-step or the cell's optimiser.gamma_step_deg)"
+            )
+    need = estimate_bytes(n, M, mask_dtype, share, longest=longest, threads=threads)
+    if need > memory_bytes:
+        raise ResourceError(
+            f"{toolpath.source}: {n} CL points on {grid} need about {need / 2**30:.1f} GiB, more "
+            f"than {budget}: use a coarser γ step (--gamma-step or the cell's "
+            "optimiser.gamma_step_deg) or split the CL file"
+        )
+
+
 def build_problem(
     toolpath: ToolPath,
     cell: Cell,
@@ -256,14 +299,7 @@ def build_problem(
     M = grid.size
     D = dp.band(cell.constraints.dgamma_max, 2 * np.pi / M)
     share = bool(kp.wide[3] and kp.wide[5])
-    need = estimate_bytes(len(toolpath), M, dp.mask_dtype(D), share)
-    if memory_bytes is not None and need > memory_bytes:
-        raise ResourceError(
-            f"{toolpath.source}: {len(toolpath)} CL points on a γ grid of {M} values "
-            f"({360 / M:g}°) need about {need / 2**30:.1f} GiB, more than the "
-            f"{memory_bytes / 2**30:.1f} GiB this machine can give: use a coarser γ step (--gamma-step or "
-            "the cell's optimiser.gamma_step_deg) or split the CL file"
-        )
+    check_memory(toolpath, M, dp.mask_dtype(D), share, threads, memory_bytes)
     warnings: list[str] = []
     if abs(2 * np.pi / M - step) > 1e-9:
         warnings.append(

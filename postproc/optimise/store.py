@@ -30,12 +30,50 @@ OTHER_BYTES_PER_CELL = 16
 BASE_BYTES = (400 << 20) + Q_CACHE_BYTES
 
 
-def estimate_bytes(n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool) -> int:
-    """Memory an optimisation of ``n`` points on an ``M``-value γ grid needs at most (bytes): the
-    store with every arm alive (reasons 8, κ 4 × 4, masks 4 or 8 × the mask size), the rest per
-    ``OTHER_BYTES_PER_CELL`` and ``BASE_BYTES``."""
+#: A run whose whole-path ``CandidateStore`` would exceed this many bytes is evaluated window by
+#: window (``evaluate.WindowedStore``) instead of kept whole.
+WHOLE_STORE_BYTES = 1 << 30
+#: Bytes of evaluated windows a ``WindowedStore`` keeps (least recently used dropped first).
+WINDOW_CACHE_BYTES = 384 << 20
+#: Working memory of the programme per (point, γ) cell of the segment being solved.
+DP_BYTES_PER_CELL = 16
+
+
+def store_bytes(n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool) -> int:
+    """Bytes of a ``CandidateStore`` of ``n`` points with every arm alive: reasons 8, κ 4 × 4,
+    masks 4 or 8 × the mask size per point and γ."""
     masks = (4 if share_masks else 8) * np.dtype(mask_dtype).itemsize
-    return int(n) * int(M) * (8 + 16 + masks + OTHER_BYTES_PER_CELL) + BASE_BYTES
+    return int(n) * int(M) * (8 + 16 + masks)
+
+
+def windowed(n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool) -> bool:
+    """Whether a run of ``n`` points keeps its candidates in windows (``WHOLE_STORE_BYTES``)."""
+    return store_bytes(n, M, mask_dtype, share_masks) > WHOLE_STORE_BYTES
+
+
+def segment_bytes(n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool) -> int:
+    """Memory one worker needs for a segment of ``n`` points: its window of candidates and the
+    programme's working memory."""
+    return store_bytes(n, M, mask_dtype, share_masks) + n * M * DP_BYTES_PER_CELL
+
+
+def estimate_bytes(
+    n: int,
+    M: int,
+    mask_dtype: type[np.unsignedinteger],
+    share_masks: bool,
+    longest: int | None = None,
+    threads: int = 1,
+) -> int:
+    """Memory an optimisation of ``n`` points on an ``M``-value γ grid needs at most (bytes): the
+    store with every arm alive kept whole (``store_bytes``) or, beyond ``WHOLE_STORE_BYTES``, the
+    window cache and one segment of ``longest`` points (default ``n``) per worker thread
+    (``segment_bytes``); the rest per ``OTHER_BYTES_PER_CELL`` and ``BASE_BYTES``."""
+    store = store_bytes(n, M, mask_dtype, share_masks)
+    if store > WHOLE_STORE_BYTES:
+        longest = n if longest is None else longest
+        store = WINDOW_CACHE_BYTES + max(1, threads) * segment_bytes(longest, M, mask_dtype, share_masks)
+    return store + int(n) * int(M) * OTHER_BYTES_PER_CELL + BASE_BYTES
 
 
 class CandidateStore:
@@ -126,6 +164,10 @@ class CandidateStore:
         self.reason[:, j] = np.where((cur == Reason.FEASIBLE) & (reason != Reason.FEASIBLE), reason, cur)
 
     # -- reading ------------------------------------------------------------------------------
+    def reasons(self, lo: int, hi: int) -> NDArray[np.uint8]:
+        """``(8, L, M)`` reason codes of points lo..hi (a view where the store keeps them whole)."""
+        return self.reason[:, lo:hi]
+
     def feasible(self, b: int, lo: int, hi: int) -> NDArray[np.bool_]:
         return self.reason[b, lo:hi] == Reason.FEASIBLE
 
