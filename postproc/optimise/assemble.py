@@ -160,18 +160,24 @@ def assemble(
     problem: Problem,
     store: CandidateStore,
     r: Rows,
-    reach: NDArray[np.bool_],
+    reach: NDArray[np.bool_] | None,
     moves: tuple[tuple[Transition, ...], NDArray[np.bool_]],
     warnings: tuple[str, ...],
     timings: Timings,
 ) -> Plan:
     """The Plan of rows ``r`` with the moves between them and the γ map of the reachable γ
-    ``reach (N, M)`` (no baselines and no motion summary yet: ``safe.finish``)."""
+    ``reach (N, M)`` (no baselines and no motion summary yet: ``safe.finish``); ``reach`` None:
+    an empty map ``(0, M)`` (the safe-motion rounds: the map of the last round is made once, in
+    ``safe.finish``, a windowed store evaluates the candidates again for it)."""
     t0 = time.perf_counter()
     q, gamma = r.q, r.gamma
     T, _ = problem.poses_at(gamma)
     kap, defl = exact_kappa(problem, q, T)
-    map_kappa, map_reason = gamma_map(store, r.branch, reach)
+    if reach is None:
+        map_kappa = np.zeros((0, problem.M), dtype=np.float32)
+        map_reason = np.zeros((0, problem.M), dtype=np.uint8)
+    else:
+        map_kappa, map_reason = gamma_map(store, r.branch, reach)
     mcs_R = frames.turned_frames(problem.mcs_R0, gamma)
     timings.tick("final", t0)
     return Plan(

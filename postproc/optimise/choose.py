@@ -128,6 +128,16 @@ def choose(
         for si in part:
             lo, hi = segs[si]
             uniq: list[int] = []
+            if all((lo, hi, b) in memo for b in ab.tolist()):
+                # solved in an earlier call: its twins are the branches that share their twin's
+                # result (the same object), and the store need not be read (windows) again
+                for b in ab.tolist():
+                    if b % 2 == 1 and b - 1 in uniq and memo[lo, hi, b] is memo[lo, hi, b - 1]:
+                        twins[si, b] = b - 1
+                    else:
+                        uniq.append(b)
+                uniq_jobs.extend((si, b) for b in uniq)
+                continue
             for b in ab.tolist():
                 t = b - 1
                 if (
@@ -164,8 +174,12 @@ def choose(
         solved_now = list(pool.map(solve, parts))
     for part, twins, results in solved_now:
         same.update(twins)
-        for (si, b), (v, pth, rch) in zip(part, results, strict=True):
-            memo[(*segs[si], b)] = (v, pth, rch)
+        by_job = dict(zip(part, results, strict=True))
+        for (si, b), t in twins.items():  # a twin shares its partner's result object (see ``solve``)
+            memo[(*segs[si], b)] = by_job[si, t]
+        for (si, b), res in by_job.items():
+            memo[(*segs[si], b)] = res
+            v, pth, rch = res
             if problem.objective == "maxmin":
                 bott[b, si] = v
             else:
@@ -242,13 +256,15 @@ def final_paths(problem: Problem, store: CandidateStore, choice: Choice) -> Fina
         ov = 1 if si > 0 and lo < prev_hi else 0  # shares its first point with the segment before
         prev_hi = hi
         b = int(br[si])
-        k = store.kappa(b, lo, hi)[None]
+        k: NDArray[np.float32] | None = None  # read from the store only where needed (windows)
         if floor is None and (si, b) in choice.paths:
             pth = choice.paths[si, b][None]
         else:
+            k = store.kappa(b, lo, hi)[None]
             _, pth = dp.viterbi_sum(k, store.masks(b, lo, hi)[None], problem.D, choice.penalty, floor=floor)
         windup = turns.windup(problem, lo, hi, b, pth[0])
         if windup:
+            k = store.kappa(b, lo, hi)[None] if k is None else k
             # a wide joint would wind up beyond its range: forbid it to cross a seam and re-solve
             turns.reseam(problem, store, lo, hi, b, windup)
             m = store.masks(b, lo, hi)[None]
@@ -281,5 +297,6 @@ def final_paths(problem: Problem, store: CandidateStore, choice: Choice) -> Fina
         if (si, b) in choice.reach and not windup:
             reach[lo + ov : hi] = unpack_reach(choice.reach[si, b], problem.M)[ov:]
         else:
+            k = store.kappa(b, lo, hi)[None] if k is None else k
             reach[lo + ov : hi] = dp.reachable(k[0], store.masks(b, lo, hi), problem.D)[ov:]
     return FinalPaths(path=path, reach=reach, first=first, warnings=tuple(warnings))

@@ -78,9 +78,9 @@ def evaluate(
     problem: Problem, timings: Timings | None = None, progress: Progress | None = None
 ) -> CandidateStore:
     """κ, reasons and transition masks of every candidate (see the module docstring); calls
-    ``progress("evaluate", done, total)`` per block. A path whose whole store would exceed
-    ``store.WHOLE_STORE_BYTES`` gets a ``WindowedStore`` (``evaluate_windowed``)."""
-    if store_mod.windowed(problem.n, problem.M, problem.mask_dtype, problem.share_masks):
+    ``progress("evaluate", done, total)`` per block. A path whose whole store would not fit
+    (``problem.windowed``) gets a ``WindowedStore`` (``evaluate_windowed``)."""
+    if problem.windowed:
         return evaluate_windowed(problem, timings, progress)
     store = CandidateStore(problem.n, problem.M, problem.mask_dtype, problem.share_masks)
     blocks = list(problem.blocks())

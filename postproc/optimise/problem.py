@@ -106,6 +106,9 @@ class Problem:
     threads: int
     block: int
     warnings: tuple[str, ...] = field(default=())
+    #: the candidates are kept in windows (``evaluate.WindowedStore``), not whole: the whole store
+    #: would not fit the memory budget (``store.windowed``)
+    windowed: bool = False
 
     @property
     def n(self) -> int:
@@ -235,13 +238,15 @@ def check_memory(
     share: bool,
     threads: int,
     memory_bytes: int | None,
-) -> None:
-    """Refuse, before anything is allocated, a run whose memory estimate (``store.estimate_bytes``)
-    exceeds the budget ``memory_bytes`` (None: no budget): a single segment too long for it
-    is named with its CL points and lines; else the whole run with its size and what to change."""
-    if memory_bytes is None:
-        return
+) -> bool:
+    """Whether the run keeps its candidates in windows (``store.windowed``); refuses, before
+    anything is allocated, a run whose memory estimate (``store.estimate_bytes``) exceeds the
+    budget ``memory_bytes`` (None: no budget): a single segment too long for it is named with its
+    CL points and lines; else the whole run with its size and what to change."""
     n = len(toolpath)
+    win = windowed(n, M, mask_dtype, share, memory_bytes)
+    if memory_bytes is None:
+        return win
     # the programme's segments (the points between hard breaks, cut at the reconfiguration points)
     cand = frames.reconfiguration_candidates(toolpath).tolist()
     ranges = frames.dp_ranges(frames.segments(toolpath), cand)
@@ -249,7 +254,7 @@ def check_memory(
     longest = max(sizes)
     budget = f"the run's memory budget of {memory_bytes / 2**30:.1f} GiB"
     grid = f"a γ grid of {M} values ({360 / M:g}°)"
-    if windowed(n, M, mask_dtype, share):
+    if win:
         one = BASE_BYTES + segment_bytes(longest, M, mask_dtype, share)
         if one > memory_bytes:
             lo, hi = ranges[sizes.index(longest)]
@@ -262,13 +267,14 @@ def check_memory(
                 "clear of the part) in the CAM program, split the CL file there, or use a coarser "
                 "γ step (--gamma-step or the cell's optimiser.gamma_step_deg)"
             )
-    need = estimate_bytes(n, M, mask_dtype, share, longest=longest, threads=threads)
+    need = estimate_bytes(n, M, mask_dtype, share, longest=longest, threads=threads, windows=win)
     if need > memory_bytes:
         raise ResourceError(
             f"{toolpath.source}: {n} CL points on {grid} need about {need / 2**30:.1f} GiB, more "
             f"than {budget}: use a coarser γ step (--gamma-step or the cell's "
             "optimiser.gamma_step_deg) or split the CL file"
         )
+    return win
 
 
 def build_problem(
@@ -299,7 +305,7 @@ def build_problem(
     M = grid.size
     D = dp.band(cell.constraints.dgamma_max, 2 * np.pi / M)
     share = bool(kp.wide[3] and kp.wide[5])
-    check_memory(toolpath, M, dp.mask_dtype(D), share, threads, memory_bytes)
+    win = check_memory(toolpath, M, dp.mask_dtype(D), share, threads, memory_bytes)
     warnings: list[str] = []
     if abs(2 * np.pi / M - step) > 1e-9:
         warnings.append(
@@ -357,6 +363,7 @@ def build_problem(
         threads=threads,
         block=max(1, BLOCK_POSES // M),
         warnings=tuple(warnings),
+        windowed=win,
     )
     if timings is not None:
         timings.tick("frames", t0)

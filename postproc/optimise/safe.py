@@ -22,11 +22,13 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 
 from postproc.motion import check as motion_check
 from postproc.motion import cycle
 from postproc.optimise import assemble, choose, transitions
 from postproc.optimise.baselines import baselines
+from postproc.optimise.maps import gamma_map
 from postproc.optimise.plan import Plan, Transition
 from postproc.optimise.problem import Problem, Progress, Timings
 from postproc.optimise.store import CandidateStore
@@ -37,14 +39,16 @@ SMALL_ROUNDS = 2  # rounds that drop reorientations too small to be worth their 
 
 @dataclass(frozen=True)
 class SafeMotion:
-    """The result of the rounds: the ``plan`` of the last round (no baselines, no motion summary
-    yet), the last round's ``choice`` and ``rows``, the reconfiguration points that were
+    """The result of the rounds: the ``plan`` of the last round (no baselines, no motion summary,
+    no γ map yet), the last round's ``choice``, ``rows`` and reachable γ ``reach (N, M)`` (for the
+    map), the reconfiguration points that were
     ``dropped`` (why) and those still allowed (``soft``), how many ``levels`` higher each
     reorients, and the ``warnings`` so far."""
 
     plan: Plan
     choice: choose.Choice
     rows: assemble.Rows
+    reach: NDArray[np.bool_]
     dropped: dict[int, str]
     soft: frozenset[int]
     levels: dict[int, int]
@@ -70,6 +74,7 @@ def plan_motion(
     plan: Plan | None = None
     choice: choose.Choice | None = None
     rows: assemble.Rows | None = None
+    final: choose.FinalPaths | None = None
     solved: choose.Solved = {}  # segments solved in earlier rounds, by (lo, hi, branch)
     verified: set[bytes] = set()  # transitions the checker passed (their moves, as bytes)
     edits = store.mask_edits
@@ -102,9 +107,8 @@ def plan_motion(
                 rebuild = True
                 break
             if base is None:
-                base = assemble.assemble(
-                    problem, store, rows, final.reach, (moves, joint_move), tuple(warnings), timings
-                )
+                moved = (moves, joint_move)
+                base = assemble.assemble(problem, store, rows, None, moved, tuple(warnings), timings)
             plan = dataclasses.replace(base, transitions=moves, joint_move=joint_move)
             if changed is None:  # a new round: what earlier rounds passed need not be simulated again
                 changed = {t.before for t in moves if _key(t) not in verified}
@@ -127,10 +131,12 @@ def plan_motion(
         if not rebuild:
             break
     assert plan is not None and result is not None and choice is not None and rows is not None
+    assert final is not None
     return SafeMotion(
         plan=plan,
         choice=choice,
         rows=rows,
+        reach=final.reach,
         dropped=dropped,
         soft=frozenset(soft),
         levels=levels,
@@ -165,6 +171,10 @@ def finish(
                 )
     choice = motion.choice
     warnings += assemble.check_steps(problem, plan.q, sorted(motion.rows.departures))
+    t0 = time.perf_counter()
+    map_kappa, map_reason = gamma_map(store, motion.rows.branch, motion.reach)  # the last round's
+    plan = dataclasses.replace(plan, map_kappa=map_kappa, map_reason=map_reason)
+    timings.tick("final", t0)
     bases = baselines(
         problem,
         store,

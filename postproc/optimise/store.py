@@ -30,9 +30,9 @@ OTHER_BYTES_PER_CELL = 16
 BASE_BYTES = (400 << 20) + Q_CACHE_BYTES
 
 
-#: A run whose whole-path ``CandidateStore`` would exceed this many bytes is evaluated window by
-#: window (``evaluate.WindowedStore``) instead of kept whole.
-WHOLE_STORE_BYTES = 1 << 30
+#: A run whose whole-path ``CandidateStore`` would exceed this many bytes (or whose whole-store
+#: estimate exceeds the memory budget) is evaluated window by window (``evaluate.WindowedStore``).
+WHOLE_STORE_BYTES = 8 << 30
 #: Bytes of evaluated windows a ``WindowedStore`` keeps (least recently used dropped first).
 WINDOW_CACHE_BYTES = 384 << 20
 #: Working memory of the programme per (point, γ) cell of the segment being solved.
@@ -46,9 +46,15 @@ def store_bytes(n: int, M: int, mask_dtype: type[np.unsignedinteger], share_mask
     return int(n) * int(M) * (8 + 16 + masks)
 
 
-def windowed(n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool) -> bool:
-    """Whether a run of ``n`` points keeps its candidates in windows (``WHOLE_STORE_BYTES``)."""
-    return store_bytes(n, M, mask_dtype, share_masks) > WHOLE_STORE_BYTES
+def windowed(
+    n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool, memory_bytes: int | None = None
+) -> bool:
+    """Whether a run of ``n`` points keeps its candidates in windows: when the whole store would
+    exceed ``WHOLE_STORE_BYTES`` or the whole-store estimate the budget ``memory_bytes`` (else the
+    store is kept whole: evaluated once, the fastest)."""
+    if store_bytes(n, M, mask_dtype, share_masks) > WHOLE_STORE_BYTES:
+        return True
+    return memory_bytes is not None and estimate_bytes(n, M, mask_dtype, share_masks) > memory_bytes
 
 
 def segment_bytes(n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool) -> int:
@@ -64,13 +70,14 @@ def estimate_bytes(
     share_masks: bool,
     longest: int | None = None,
     threads: int = 1,
+    windows: bool = False,
 ) -> int:
     """Memory an optimisation of ``n`` points on an ``M``-value γ grid needs at most (bytes): the
-    store with every arm alive kept whole (``store_bytes``) or, beyond ``WHOLE_STORE_BYTES``, the
-    window cache and one segment of ``longest`` points (default ``n``) per worker thread
-    (``segment_bytes``); the rest per ``OTHER_BYTES_PER_CELL`` and ``BASE_BYTES``."""
+    store with every arm alive kept whole (``store_bytes``) or, with ``windows``, the window cache
+    and one segment of ``longest`` points (default ``n``) per worker thread (``segment_bytes``);
+    the rest per ``OTHER_BYTES_PER_CELL`` and ``BASE_BYTES``."""
     store = store_bytes(n, M, mask_dtype, share_masks)
-    if store > WHOLE_STORE_BYTES:
+    if windows:
         longest = n if longest is None else longest
         store = WINDOW_CACHE_BYTES + max(1, threads) * segment_bytes(longest, M, mask_dtype, share_masks)
     return store + int(n) * int(M) * OTHER_BYTES_PER_CELL + BASE_BYTES
