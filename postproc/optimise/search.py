@@ -85,7 +85,7 @@ def optimise(
     Raises ``UnreachableError`` when no feasible plan exists (the first offending CL points with
     their source lines and reasons, and their count), ``CellError`` when the index needs a
     direction or force the cell does not give, ``ValueError`` for an unknown index or objective,
-    ``ResourceError`` when the run would need more memory than the machine can give.
+    ``ResourceError`` when the run would need more memory than its budget (``memory_limit``).
     """
     timings = Timings()
     problem = build_problem(

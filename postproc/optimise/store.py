@@ -35,6 +35,10 @@ BASE_BYTES = (400 << 20) + Q_CACHE_BYTES
 WHOLE_STORE_BYTES = 8 << 30
 #: Bytes of evaluated windows a ``WindowedStore`` keeps (least recently used dropped first).
 WINDOW_CACHE_BYTES = 384 << 20
+#: Bytes per (CL point, γ value) outside the windows of a windowed run: the γ map, the reachable γ,
+#: the packed reach of the solved segments and the later stages' per-point work (measured: 1833 MiB
+#: peak at 100k points, 1°, ``bench_optimise.py --scale 100000 --budget-gib 2``).
+OTHER_BYTES_PER_CELL_WINDOWED = 22
 #: Working memory of the programme per (point, γ) cell of the segment being solved.
 DP_BYTES_PER_CELL = 16
 
@@ -75,12 +79,14 @@ def estimate_bytes(
     """Memory an optimisation of ``n`` points on an ``M``-value γ grid needs at most (bytes): the
     store with every arm alive kept whole (``store_bytes``) or, with ``windows``, the window cache
     and one segment of ``longest`` points (default ``n``) per worker thread (``segment_bytes``);
-    the rest per ``OTHER_BYTES_PER_CELL`` and ``BASE_BYTES``."""
+    the rest per ``OTHER_BYTES_PER_CELL`` (``OTHER_BYTES_PER_CELL_WINDOWED``) and ``BASE_BYTES``."""
     store = store_bytes(n, M, mask_dtype, share_masks)
+    other = OTHER_BYTES_PER_CELL
     if windows:
         longest = n if longest is None else longest
         store = WINDOW_CACHE_BYTES + max(1, threads) * segment_bytes(longest, M, mask_dtype, share_masks)
-    return store + int(n) * int(M) * OTHER_BYTES_PER_CELL + BASE_BYTES
+        other = OTHER_BYTES_PER_CELL_WINDOWED
+    return store + int(n) * int(M) * other + BASE_BYTES
 
 
 class CandidateStore:
