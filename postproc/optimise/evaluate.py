@@ -171,7 +171,6 @@ class WindowedStore(CandidateStore):
                     return wlo, w
         p = self._problem
         w = CandidateStore(hi - lo, self.M, self.mask_dtype, p.share_masks)
-        w._q_budget = 0
         for blo in range(lo, hi, p.block):
             out = evaluate_block(p, blo, min(hi, blo + p.block))
             res = out.result
@@ -188,7 +187,7 @@ class WindowedStore(CandidateStore):
             size = 0
             drop = []
             for key in reversed(self._windows):  # the newest first
-                size += _nbytes(self._windows[key])
+                size += self._windows[key].nbytes()
                 if size > self._cache_bytes and key != (lo, hi):
                     drop.append(key)
             for key in drop:
@@ -230,11 +229,6 @@ class WindowedStore(CandidateStore):
         hi = self.n if hi is None else hi
         wlo, w = self.window(lo, hi)
         return w.masks(b, lo - wlo, hi - wlo)
-
-
-def _nbytes(w: CandidateStore) -> int:
-    arrays = [w.reason, *w.arm_kappa, *w._masks]
-    return sum(a.nbytes for a in arrays if a is not None)
 
 
 def evaluate_windowed(

@@ -206,6 +206,11 @@ class CandidateStore:
     def masks_of(self, bs: list[int], lo: int, hi: int) -> NDArray[np.unsignedinteger]:
         return np.stack([self.masks(b, lo, hi) for b in bs])
 
+    def nbytes(self) -> int:
+        """Bytes of the store's arrays (reasons, κ, masks, the joint-value cache)."""
+        arrays = [self.reason, *self.arm_kappa, *self._masks, *self.q_cache]
+        return sum(a.nbytes for a in arrays if a is not None)
+
     def alive(self) -> NDArray[np.bool_]:
         """``(8,)`` branches with a feasible candidate somewhere (kept up to date by ``put``)."""
         return self._alive.copy()
