@@ -15,6 +15,7 @@ def test_reason_codes_keep_their_values_and_words():
         (4, "shoulder singularity"),
         (5, "elbow singularity"),
         (6, "joint step"),
+        (7, "collision"),
     ]
     assert REASONS == tuple(r.label for r in Reason)
 

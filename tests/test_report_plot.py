@@ -118,11 +118,11 @@ def test_reason_colours_are_far_from_viridis_and_from_each_other():
 
     viridis = colormaps["viridis"](np.linspace(0, 1, 256))[:, :3] * 255
     colours = np.array([REASON_COLOURS[r] for r in REASONS[1:]], dtype=float)
-    assert colours.shape == (6, 3)
+    assert colours.shape == (len(REASONS) - 1, 3)
     dist = np.linalg.norm(colours[:, None, :] - viridis[None, :, :], axis=-1).min(axis=1)
     assert dist.min() > 60, dict(zip(REASONS[1:], dist.round(), strict=True))
     pair = np.linalg.norm(colours[:, None] - colours[None, :], axis=-1)
-    assert pair[~np.eye(6, dtype=bool)].min() > 60
+    assert pair[~np.eye(len(REASONS) - 1, dtype=bool)].min() > 60
 
 
 def test_reduction_keeps_a_single_bad_point_of_a_large_path():
@@ -221,12 +221,12 @@ def test_empty_plan_is_refused(tmp_path):
 def test_every_displayed_cell_is_the_worst_of_its_bin(n, m, cols, rows, seed):
     rng = np.random.default_rng(seed)
     kappa = rng.uniform(0.1, 1.0, (n, m)).astype(np.float32)
-    reason = rng.choice(7, size=(n, m), p=[0.7, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05]).astype(np.uint8)
+    reason = rng.choice(8, size=(n, m), p=[0.65, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05]).astype(np.uint8)
     kappa[reason != 0] = np.nan
     k, r, pe, ge = reduce_map(kappa, reason, max_columns=cols, max_rows=rows)
     assert k.shape == (len(pe) - 1, len(ge) - 1) and len(pe) - 1 <= cols and len(ge) - 1 <= rows
     assert pe[0] == 0 and pe[-1] == n and ge[0] == 0 and ge[-1] == m
-    severity = [0, 6, 5, 4, 3, 2, 1]  # unreachable worst ... joint step least
+    severity = [0, 7, 6, 5, 4, 3, 1, 2]  # unreachable worst ... collision, joint step least
     for i in range(len(pe) - 1):
         for j in range(len(ge) - 1):
             block_k = kappa[pe[i]:pe[i + 1], ge[j]:ge[j + 1]]

@@ -29,6 +29,7 @@ from postproc.robot import kinematics as K
 
 Array = NDArray[np.float64]
 MAX_SAMPLES = 200_000  # per call: a move that would need more is refused (ValueError)
+PATH_RESOLVE = 0.1  # m: check_paths resolves the ends' clearances up to this
 
 
 @dataclass(frozen=True)
@@ -209,3 +210,80 @@ def check_tool_move(
         samples=np.array([int(moves.samples.sum())]),
         reachable=np.array([True]),
     )
+
+
+def check_paths(
+    model: CollisionModel,
+    q: Array,
+    first: NDArray[np.int64],
+    count: NDArray[np.int64],
+    step: float | None = None,
+) -> SweepClearance:
+    """Paths through joint space given by their samples ``q (S, 6)`` rad (path k: rows
+    ``first[k] … first[k] + count[k] − 1``, e.g. a linear move followed through the inverse
+    kinematics), joint-linear between samples -> ``SweepClearance`` of shape ``(K,)``.
+
+    Each path is first bounded by its ends and its whole joint travel (a path whose ends are clear
+    by more than half its travel is clear all along); the others by their samples and the travel
+    between neighbours; pieces still undecided are swept as joint moves (``check_joint_moves``)."""
+    s = default_step(model) if step is None else float(step)
+    q = np.asarray(q, dtype=float)
+    first = np.asarray(first, dtype=np.int64)
+    count = np.asarray(count, dtype=np.int64)
+    K = first.size
+    last = first + count - 1
+    out_c = np.full(K, np.inf)
+    out_at = np.zeros(K)
+    out_p = np.full(K, -1, np.int16)
+    out_o = np.full(K, -1, np.int16)
+    samples = np.full(K, 2, dtype=np.int64)
+    if K == 0:
+        return SweepClearance(out_c, out_at, out_p, out_o, samples, np.ones(0, dtype=bool))
+    owner = np.repeat(np.arange(K), count)
+    step_d = np.zeros(q.shape[0])
+    step_d[1:] = np.abs(np.diff(q, axis=0)) @ model.reach
+    step_d[first] = 0.0  # no travel into a path's first sample
+    travel = np.zeros(K)
+    np.add.at(travel, owner, step_d)
+    resolve = min(max(s, float(travel.max()) / 2), PATH_RESOLVE)
+    ends = check_joints(model, np.concatenate([q[first], q[last]]), exact_below=resolve)
+    c0, c1 = ends.clearance[:K].astype(float), ends.clearance[K:].astype(float)
+    bound = 0.5 * (c0 + c1 - travel)
+    out_c = np.minimum(np.minimum(c0, c1), bound)
+    pick0 = c0 <= c1
+    out_at = np.where(pick0, 0.0, 1.0)
+    out_p = np.where(pick0, ends.part[:K], ends.part[K:]).astype(np.int16)
+    out_o = np.where(pick0, ends.obstacle[:K], ends.obstacle[K:]).astype(np.int16)
+    todo = np.flatnonzero(~(bound > 0) & (count > 1))
+    if todo.size == 0:
+        return SweepClearance(out_c, out_at, out_p, out_o, samples, np.ones(K, dtype=bool))
+    rows = np.concatenate([np.arange(first[k], first[k] + count[k]) for k in todo.tolist()])
+    res = check_joints(model, q[rows], exact_below=s)
+    c = np.full(q.shape[0], np.inf)
+    c[rows] = res.clearance
+    pairs = rows[np.isin(rows, first, invert=True)]  # pieces (i−1 → i) of the paths to decide
+    pb = 0.5 * (c[pairs - 1] + c[pairs] - step_d[pairs])
+    low = np.minimum(np.minimum(c[pairs - 1], c[pairs]), pb)
+    unsure = pairs[~(pb > 0.5 * s)]
+    if unsure.size:
+        n_samp = joint_move_samples(model, q[unsure - 1], q[unsure], s)
+        if int(n_samp.sum()) > MAX_SAMPLES:
+            raise ValueError(
+                f"the paths need {int(n_samp.sum())} samples at {s * 1000:g} mm (limit {MAX_SAMPLES})"
+            )
+        sw = check_joint_moves(model, q[unsure - 1], q[unsure], s)
+        pos = np.searchsorted(pairs, unsure)
+        low[pos] = sw.clearance  # the sweep replaces the pieces' coarse bound
+    piece_owner = owner[pairs]
+    worst = np.full(K, np.inf)
+    np.minimum.at(worst, piece_owner, low)
+    for k in todo.tolist():
+        samples[k] = int(count[k])
+        out_c[k] = min(c0[k], c1[k], worst[k])  # the samples decide, not the whole travel's bound
+        sel = np.flatnonzero(piece_owner == k)
+        if sel.size and low[sel].min() <= out_c[k]:
+            i = int(pairs[sel[int(np.argmin(low[sel]))]])
+            out_at[k] = (i - first[k]) / max(1, count[k] - 1)
+            out_p[k] = res.part[np.searchsorted(rows, i)]
+            out_o[k] = res.obstacle[np.searchsorted(rows, i)]
+    return SweepClearance(out_c, out_at, out_p, out_o, samples, np.ones(K, dtype=bool))

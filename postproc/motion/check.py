@@ -32,6 +32,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from postproc.cl.toolpath import RAPID_KINDS
+from postproc.collision import cache, sweep
+from postproc.collision.model import CollisionModel
+from postproc.collision.query import check_joints
 from postproc.errors import UnsafeMotionError
 from postproc.motion import keepout as K
 from postproc.motion import sample as S
@@ -52,6 +55,9 @@ UNKNOWN_START_CLEARANCE = 0.0
 #: plan keeps the whole margin at every CL point; a short cut step bends the wrist by a fraction of
 #: a degree between them, a long rapid can cross the singularity itself: ours).
 SINGULARITY_SHARE = 0.5
+#: The sweep step of the collision check along every move (m): no capsule point moves farther between
+#: two checked poses (``postproc.collision.sweep``; the search keeps its poses clear by more).
+COLLISION_STEP = 0.001
 #: Shown per kind of violation, the rest counted.
 SHOWN = 5
 
@@ -107,6 +113,8 @@ class MotionCheck:
     keepout: K.KeepOut
     notes: tuple[str, ...] = ()
     reasons: dict[int, str] = field(default_factory=dict)  # move -> its first problem
+    #: per move a lower bound of its clearance from the cell's objects (m; NaN: not checked)
+    collision: F64 | None = None
 
     @property
     def ok(self) -> bool:
@@ -304,11 +312,14 @@ def check(
     keepout: K.KeepOut | None = None,
     added_only: bool = False,
     befores: set[int] | None = None,
+    collisions: bool = True,
 ) -> MotionCheck:
     """Simulate ``plan``'s program (module docstring); never raises for what it finds.
     ``added_only``: only the moves of the transitions and the CL motion after each (for the
     planner's rounds, in which only those change), and of those only the transitions placed
-    before the CL motions ``befores`` if given; the other moves get NaN figures."""
+    before the CL motions ``befores`` if given; the other moves get NaN figures. ``collisions``:
+    also sweep every checked move against the cell's objects (``postproc.collision``; a no-op for
+    a cell without obstacles)."""
     cell = plan.cell
     robot = cell.robot
     spec = cell.clearance
@@ -326,6 +337,8 @@ def check(
     n_mv = len(mv)
     deviation = np.full(n_mv, np.nan)
     clearance = np.full(n_mv, np.nan)
+    collision = np.full(n_mv, np.nan)  # lower bound of the clearance from the cell's objects along the move
+    model = cache.model_for(cell, plan.toolpath) if collisions else None
     apo = cell.approximation_mm / 1000.0
     tolerance = spec.path_tolerance + np.where(mv.blended, apo, 0.0)
     issues: dict[str, list[tuple[int, str]]] = {}
@@ -371,7 +384,9 @@ def check(
             k = int(lin[i])
             flag("deviation", k, f"the tool tip leaves its path by {dev[i] * 1000:.3f} mm "
                  f"(tolerance {tolerance[k] * 1000:.3f} mm)")
-        _check_lin_axes(plan, mv, lin, smp, T, flag)
+        q_lin, bad_lin = _check_lin_axes(plan, mv, lin, smp, T, flag)
+        if model is not None:
+            _collide_lin(model, mv, lin, smp, q_lin, bad_lin, collision, flag)
     # -- added linear moves at the clear height: their body must stay out of the keep-out volume -----
     body, radii = K.body_points(cell.flange_T_tcp, spec)
     wTb: F64 = np.asarray(np.linalg.inv(cell.base_T_wobj), dtype=float)
@@ -422,6 +437,9 @@ def check(
         for i in np.flatnonzero(cmin < 0.0).tolist():
             flag("keepout", int(known[i]), f"the joint move enters the keep-out volume by "
                  f"{-cmin[i] * 1000:.1f} mm ({ko.source})")
+        if model is not None:
+            sw = sweep.check_joint_moves(model, mv.q_start[known], mv.q_end[known], COLLISION_STEP)
+            _flag_collisions(model, known, sw, collision, flag, "joint move")
     notes: list[str] = []
     if unknown.size:
         clr, _ = _clearance(plan, ko, mv.q_end[unknown], body, radii, wTb)
@@ -436,14 +454,21 @@ def check(
     for k in limits.tolist():
         flag("limits", int(k), "the joint move's target is outside the axis ranges")
     violations: list[str] = []
-    for kind in ("deviation", "keepout", "arrival", "reach", "limits", "singularity", "speed", "size"):
+    if model is not None and unknown.size:
+        end = check_joints(model, mv.q_end[unknown], exact_below=COLLISION_STEP)
+        collision[unknown] = end.clearance
+        for i in np.flatnonzero(end.clearance <= 0).tolist():
+            flag("collision", int(unknown[i]), "the joint move's target collides: "
+                 f"{_pair(model, int(end.part[i]), int(end.obstacle[i]))}")
+    for kind in ("deviation", "keepout", "collision", "arrival", "reach", "limits", "singularity", "speed",
+                 "size"):
         items = issues.get(kind, [])
         violations.extend(text for _, text in items[:SHOWN])
         if len(items) > SHOWN:
             violations.append(f"... and {len(items) - SHOWN} more moves with the same kind of problem")
     return MotionCheck(
         moves=mv, deviation=deviation, tolerance=tolerance, clearance=clearance, samples=total,
-        violations=tuple(violations), keepout=ko, notes=tuple(notes), reasons=reasons,
+        violations=tuple(violations), keepout=ko, notes=tuple(notes), reasons=reasons, collision=collision,
     )
 
 
@@ -462,8 +487,12 @@ def _clearance(plan: Plan, ko: K.KeepOut, q: F64, body: F64, radii: F64, wTb: F6
     return out, tips
 
 
-def _check_lin_axes(plan: Plan, mv: MoveTable, lin: I64, smp: S.Samples, T: F64, flag: Any) -> None:
-    """IK branch, reach, limits, singularities, axis speeds and arrival of the linear moves."""
+def _check_lin_axes(
+    plan: Plan, mv: MoveTable, lin: I64, smp: S.Samples, T: F64, flag: Any
+) -> tuple[F64, NDArray[np.bool_]]:
+    """IK branch, reach, limits, singularities, axis speeds and arrival of the linear moves ->
+    the axis values at the samples as the controller moves them ``(S, 6)`` and which moves leave
+    their branch's reach ``(L,)``."""
     cell = plan.cell
     robot = cell.robot
     c = cell.constraints
@@ -539,6 +568,37 @@ def _check_lin_axes(plan: Plan, mv: MoveTable, lin: I64, smp: S.Samples, T: F64,
         j = int(np.argmax(off[i]))
         flag("arrival", int(lin[i]), f"the linear move arrives with {robot.joint_names[j]} = "
              f"{np.rad2deg(arrive[i, j]):.2f}°, the plan has {np.rad2deg(mv.q_end[lin][i, j]):.2f}°")
+    return qc, moves_bad
+
+
+def _pair(model: CollisionModel, part: int, obstacle: int) -> str:
+    p = model.part_names[part] if 0 <= part < len(model.part_names) else "the robot"
+    o = model.env.names[obstacle] if 0 <= obstacle < len(model.env.names) else "an object"
+    return f"{p} against `{o}`"
+
+
+def _flag_collisions(
+    model: CollisionModel, ks: I64, sw: sweep.SweepClearance, out: F64, flag: Any, what: str
+) -> None:
+    out[ks] = sw.clearance
+    for i in np.flatnonzero(sw.clearance <= 0).tolist():
+        pair = _pair(model, int(sw.part[i]), int(sw.obstacle[i]))
+        flag("collision", int(ks[i]), f"the {what} collides on its way ({pair}, {sw.at[i]:.0%} along it)")
+
+
+def _collide_lin(
+    model: CollisionModel, mv: MoveTable, lin: I64, smp: S.Samples, qc: F64, bad: NDArray[np.bool_],
+    out: F64, flag: Any,
+) -> None:
+    """The linear moves' sweeps against the cell's objects: the axis values at their samples, the
+    arm joint-linear between them (``sweep.check_paths``); moves out of reach are reported already."""
+    ok = np.flatnonzero(~bad)
+    if ok.size == 0:
+        return
+    rows = np.concatenate([np.arange(smp.first[i], smp.first[i] + smp.counts[i]) for i in ok.tolist()])
+    first = np.r_[0, np.cumsum(smp.counts[ok])[:-1]].astype(np.int64)
+    sw = sweep.check_paths(model, qc[rows], first, smp.counts[ok], COLLISION_STEP)
+    _flag_collisions(model, lin[ok], sw, out, flag, "linear move")
 
 
 def _per_move(mask: NDArray[np.bool_], smp: S.Samples, lin: I64, flag: Any, kind: str, text: Any) -> None:

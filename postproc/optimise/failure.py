@@ -126,4 +126,8 @@ def code_text(opt: _Optimiser, code: int, j: int, branches: list[int]) -> str:
         return f"arm stretched within {np.rad2deg(c.elbow_min):.1f}° (elbow singularity)"
     if code == Reason.UNREACHABLE:
         return "out of reach"
+    if code == Reason.COLLISION:
+        from postproc.optimise.collide import describe
+
+        return describe(opt, j, branches)
     return Reason(code).label

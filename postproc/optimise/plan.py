@@ -28,6 +28,7 @@ class Reason(IntEnum):
     SHOULDER = 4  # wrist centre within shoulder_min of the A1 axis
     ELBOW = 5  # arm stretched or folded within elbow_min
     JOINT_STEP = 6  # feasible pose, but no path through the neighbours reaches it
+    COLLISION = 7  # the robot, the spindle or the tool touches an obstacle (postproc.optimise.collide)
 
     @property
     def label(self) -> str:
@@ -44,6 +45,7 @@ REASONS: tuple[str, ...] = (
     "shoulder singularity",
     "elbow singularity",
     "joint step",
+    "collision",
 )
 
 
@@ -147,7 +149,9 @@ class Plan:
     uint8 ``Reason`` codes (``REASONS`` names them).
     The moves between the CL motions: ``transitions`` (ordered by ``before``), the ``keepout``
     volume they were planned against, and ``motion``: the motion checker's summary (largest
-    deviation from the CL path, smallest clearance, cycle time; ``postproc.motion.check``).
+    deviation from the CL path, smallest clearance, cycle time; ``postproc.motion.check``);
+    ``collision``: the collision check's figures (empty without obstacles; smallest clearance per
+    object along the plan and where, colliding candidates found; ``postproc.optimise.collide``).
     """
 
     toolpath: ToolPath
@@ -173,6 +177,7 @@ class Plan:
     transitions: tuple[Transition, ...] = ()
     keepout: KeepOut | None = None
     motion: dict[str, Any] = field(default_factory=dict)
+    collision: dict[str, Any] = field(default_factory=dict)  # postproc.optimise.collide.summary
 
     def joint_moves(self) -> NDArray[np.bool_]:
         """``(N,)`` True where the CL motion is programmed as a joint move (see ``joint_move``)."""

@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 from postproc.cl.toolpath import ToolPath
 from postproc.errors import CellError, ResourceError
 from postproc.motion import keepout
-from postproc.optimise import assemble, baselines, dp, failure, frames, kernel, transitions, turns
+from postproc.optimise import assemble, baselines, collide, dp, failure, frames, kernel, transitions, turns
 from postproc.optimise.choose import PENALTY as PENALTY  # re-exported
 from postproc.optimise.plan import Baseline, Plan, Reason
 from postproc.optimise.safe import safe_plan
@@ -254,7 +254,9 @@ class _Optimiser:
         ).items():
             self.store.forbid(j, why)  # only γ whose retract through the clear height is feasible
         self._tick("transitions", t0)
-        return safe_plan(self)
+        avoided = collide.avoid(self)  # the lazy collision rounds: the store's colliding candidates
+        plan = safe_plan(self)
+        return collide.with_summary(plan, avoided)
 
     def _index_vectors(self, R0: F64, tp: ToolPath, seg: NDArray[np.int32], Rm: F64) -> F64 | None:
         idx = self.index

@@ -39,12 +39,14 @@ REASON_COLOURS: dict[str, tuple[int, int, int]] = {
     "shoulder singularity": (247, 129, 191),  # pink
     "elbow singularity": (166, 86, 40),  # brown
     "joint step": (0, 0, 0),  # black
+    "collision": (152, 78, 163),  # purple
 }
 #: A cell with neither κ nor reason (not evaluated).
 NO_DATA_COLOUR = (255, 255, 255)
 
 #: When several reasons fall into one displayed cell, the one shown: higher rank wins.
-_REASON_RANK = np.array([0, 6, 5, 4, 3, 2, 1], dtype=np.uint8)  # by code: feasible .. joint step
+#: by code: feasible .. joint step, collision (between the pose's own reasons and "joint step")
+_REASON_RANK = np.array([0, 7, 6, 5, 4, 3, 1, 2], dtype=np.uint8)
 _RANK_TO_CODE = np.argsort(_REASON_RANK).astype(np.uint8)  # rank -> code
 
 #: Line styles of the baselines: (label, colour, dash pattern).
@@ -86,7 +88,7 @@ def reduce_map(
     Returns ``(kappa (n, m) float32, reason (n, m) uint8, point_edges (n+1,), gamma_edges (m+1,))``:
     each displayed cell holds the smallest κ of its bin (NaN only if all are NaN) and the most severe
     infeasibility reason present in its bin (unreachable > joint limit > wrist > shoulder > elbow >
-    joint step), ``Reason.FEASIBLE`` only if every cell of the bin is feasible.
+    collision > joint step), ``Reason.FEASIBLE`` only if every cell of the bin is feasible.
     """
     kappa = np.asarray(map_kappa, dtype=np.float32)
     reason = np.asarray(map_reason, dtype=np.uint8)

@@ -1,0 +1,505 @@
+"""Collisions in the search (issue 12, docs/collision.md): the plan never takes a pose in which the
+robot, the spindle or the tool touches the part, the fixture or the table, nor a move between CL
+points whose sweep does.
+
+Checking every candidate (CL point × γ × branch) up front costs several times the whole
+optimisation, and almost all of them are far from where the plan goes. So the check is **lazy**:
+
+1. the dynamic programme runs on the candidates as they are (``choose``), and gives a plan;
+2. its poses (and the departures at reconfiguration points) are checked, and the moves between
+   consecutive CL points along their joint-linear sweep (``postproc.collision.sweep``);
+3. around every colliding pose the γ values of its branch and its wrist twin are checked outwards
+   on both sides (``WINDOW`` values at a time, further while the edge still collides), so the
+   whole colliding interval is marked at once; those candidates get ``Reason.COLLISION`` in the
+   store (the DP never picks them again, the γ map shows them, ``UnreachableError`` names them);
+   a move that collides between two clear poses marks the pose it arrives at;
+4. the affected segments are solved again, until the plan is clear. After ``FULL_AFTER`` rounds
+   the colliding points are checked at every γ and branch; a plan still colliding after
+   ``MAX_ROUNDS`` is refused (``UnreachableError``, naming the points and the objects).
+
+``avoid(opt) -> Avoidance`` runs the rounds before the safe-motion stage (``safe.safe_plan``),
+which then plans the moves between the cuts on the cleared store; the motion checker checks those
+moves and the executed CL motion against the same model (``postproc.motion.check``).
+``summary(plan, avoidance)`` gives the report's figures: the smallest clearance per object along the
+plan and where (CL point, line, robot part), and what the lazy passes found.
+
+The γ map therefore shows the collisions **the lazy passes found** (near the plan, on its branch and
+its twin), not every colliding candidate: the other cells were never checked.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from postproc.collision import cache
+from postproc.collision.block import check_block
+from postproc.collision.model import CollisionModel
+from postproc.collision.query import EXACT_BELOW, check_joints, clearance_by_obstacle
+from postproc.collision.sweep import MAX_SAMPLES, check_joint_moves, check_paths, joint_move_samples
+from postproc.errors import InfeasiblePoint, UnreachableError
+from postproc.motion import sample as S
+from postproc.optimise import assemble, choose, kernel
+from postproc.optimise.plan import Plan, Reason
+from postproc.robot import kinematics
+
+if TYPE_CHECKING:
+    from postproc.optimise.search import _Optimiser
+
+F64 = NDArray[np.float64]
+I64 = NDArray[np.int64]
+
+WINDOW = 12  # γ values checked on each side of a colliding choice per step
+FULL_AFTER = 6  # from this round on, colliding points are checked at every γ and branch
+MAX_ROUNDS = 12
+POINT_CHUNK = 256  # CL points per block query (bounds the joint values held at once)
+#: clearances of the plan's poses are resolved up to this (m), so that most moves between clear
+#: poses are proven clear by their ends alone (``_moves``)
+POSE_EXACT = 0.02
+#: the sweep step (m) of the moves between CL points, and the clearance every pose of the plan
+#: keeps beyond the obstacles' margins: a move between two poses is proven clear by samples whose
+#: clearance exceeds half the step (docs/collision.md, Moves), which a plan hugging the obstacles at
+#: zero clearance could never give; 1 mm keeps the room small (at 3 mm the shipped fixture cell
+#: has no plan)
+STEP = 0.001
+#: the clearance every pose of the plan keeps beyond the margins (m): room for the sweeps' samples
+#: between two poses, whose bounds vary with their place on the distance field's grid
+ROOM = 0.004
+
+
+@dataclass(frozen=True)
+class Avoidance:
+    """What the lazy passes did. ``rounds``: programmes solved; ``checked``: candidates checked by
+    the block query (besides the plan's own poses); ``colliding``: candidates found colliding and
+    marked ``Reason.COLLISION``; ``points``: CL points with a marked candidate; ``moves``: moves
+    between CL points found colliding between clear poses; ``pairs``: marked candidates per
+    ``(robot part, object)``; ``seconds``: time spent (also in ``Plan.stage_seconds['collide']``)."""
+
+    enabled: bool
+    rounds: int = 0
+    checked: int = 0
+    colliding: int = 0
+    points: int = 0
+    moves: int = 0
+    pairs: dict[tuple[str, str], int] = field(default_factory=dict)
+    seconds: float = 0.0
+
+
+@dataclass(frozen=True)
+class Found:
+    """Colliding choices of one plan: ``point, gamma, branch (K,)`` (grid index of γ, IK branch),
+    ``move (K,)`` True where the pose is clear but the move into it is not, ``prev (K,)`` then the
+    grid index of γ at the point before (−1 for a pose)."""
+
+    point: I64
+    gamma: I64
+    branch: I64
+    move: NDArray[np.bool_]
+    prev: I64
+    q_from: F64  # (K, 6) the pose before a colliding move (NaN for a pose)
+
+    def __len__(self) -> int:
+        return int(self.point.size)
+
+
+def avoid(opt: _Optimiser) -> Avoidance:
+    """The lazy rounds (module docstring) on ``opt``'s candidate store; a no-op without obstacles.
+    Raises ``UnreachableError`` when no clear plan exists (the programme's own error, which names
+    collisions as a reason) or the plan still collides after ``MAX_ROUNDS``."""
+    model = cache.model_for(opt.cell, opt.tp)
+    if model is None or len(opt.tp) == 0:
+        return Avoidance(enabled=model is not None)
+    t_start = time.perf_counter()
+    segs = opt._segments()
+    solved: choose.Solved = {}
+    edits = opt.store.mask_edits
+    checked = colliding = n_moves = 0
+    marked_points: set[int] = set()
+    pairs: Counter[tuple[str, str]] = Counter()
+    rounds = 0
+    seen: dict[int, int] = {}  # CL point -> rounds in which the move into it collided
+    empty = np.zeros(0, dtype=np.int64)
+    found = Found(empty, empty, empty, np.zeros(0, dtype=bool), empty, np.zeros((0, 6)))
+    for rnd in range(MAX_ROUNDS + 1):
+        if opt.store.mask_edits != edits:
+            solved.clear()
+            edits = opt.store.mask_edits
+        t0 = time.perf_counter()
+        choice = choose.choose(opt, segs, solved)
+        path, _, first = choose.final_paths(opt, choice)
+        rows = assemble.rows(opt, choice, path, first)
+        opt._tick("collide_dp", t0)
+        rounds += 1
+        t0 = time.perf_counter()
+        found = find(model, opt, rows, path)
+        if len(found) == 0 or rnd == MAX_ROUNDS:
+            opt._tick("collide", t0)
+            break
+        n_moves += int(found.move.sum())
+        full = rnd + 1 >= FULL_AFTER
+        c, k, p = mark(opt, model, found, full, seen)
+        checked += c
+        colliding += k
+        pairs.update(p)
+        pts = set(found.point.tolist())
+        marked_points |= pts
+        edits = opt.store.mask_edits  # our own mask edits: only the segments they touch go stale
+        # segments holding a marked point are solved again; the others keep their results
+        for key in [key for key in solved if any(key[0] <= j < key[1] for j in pts)]:
+            del solved[key]
+        opt._tick("collide", t0)
+    if len(found):
+        _refuse(opt, model, found)
+    opt.warnings.extend(_warnings(opt, marked_points, n_moves))
+    return Avoidance(
+        enabled=True,
+        rounds=rounds,
+        checked=checked,
+        colliding=colliding,
+        points=len(marked_points),
+        moves=n_moves,
+        pairs=dict(pairs),
+        seconds=time.perf_counter() - t_start,
+    )
+
+
+def find(model: CollisionModel, opt: _Optimiser, rows: assemble.Rows, path: I64) -> Found:
+    """The colliding choices of a plan: its poses ``rows.q (N, 6)`` (grid indices ``path (N,)``),
+    the departures at its reconfiguration points, and the moves between consecutive CL points of a
+    segment (joint-linear; the moves through the clear height are the safe-motion stage's)."""
+    n = len(opt.tp)
+    dep = sorted(rows.departures)
+    q_dep = np.array([rows.departures[j][1] for j in dep]).reshape(-1, 6)
+    poses = check_joints(model, np.vstack([rows.q, q_dep]), exact_below=POSE_EXACT)
+    c_pose = poses.clearance[:n].astype(float)
+    c_dep = poses.clearance[n:].astype(float)
+    need = ROOM  # a pose this close is refused too (the sweeps need the room)
+    bad = np.flatnonzero(c_pose <= need)
+    pts = [bad]
+    gam = [path[bad]]
+    br = [rows.branch[bad]]
+    mv = [np.zeros(bad.size, dtype=bool)]
+    prev = [np.full(bad.size, -1, dtype=np.int64)]
+    q_from = [np.full((bad.size, 6), np.nan)]
+    if dep:
+        d = np.asarray(dep, dtype=np.int64)
+        hit = c_dep <= need
+        g = np.array([rows.departures[j][0] for j in dep])
+        gi = np.rint((g - opt.grid[0]) / (opt.grid[1] - opt.grid[0] if opt.M > 1 else 1.0)).astype(np.int64)
+        pts.append(d[hit])
+        gam.append(gi[hit] % opt.M)
+        br.append(kinematics.branch_index(opt.cell.robot, q_dep[hit]).astype(np.int64))
+        mv.append(np.zeros(int(hit.sum()), dtype=bool))
+        prev.append(np.full(int(hit.sum()), -1, dtype=np.int64))
+        q_from.append(np.full((int(hit.sum()), 6), np.nan))
+    # moves j-1 -> j inside a segment (from the departure where j-1 is a reconfiguration point)
+    if n > 1:
+        j = np.arange(1, n)
+        keep = ~np.isin(j, np.asarray(rows.hard, dtype=np.int64))
+        j = j[keep]
+        q0 = rows.q[j - 1].copy()
+        c0 = c_pose[j - 1].copy()
+        g0 = path[j - 1].copy()
+        for i, jd in enumerate(dep):
+            at = np.flatnonzero(j - 1 == jd)
+            q0[at] = q_dep[i]
+            c0[at] = c_dep[i]
+            g0[at] = gi[i] % opt.M
+        q1, c1 = rows.q[j], c_pose[j]
+        both = (c0 > need) & (c1 > need)
+        j, q0, q1, c0, c1, g0 = j[both], q0[both], q1[both], c0[both], c1[both], g0[both]
+        D = np.abs(q1 - q0) @ model.reach
+        unsure = 0.5 * (c0 + c1 - D) <= 0  # clear all along otherwise (docs/collision.md, Moves)
+        if unsure.any():
+            g1 = path[j[unsure]]
+            sc = _lin_sweep(opt, model, j[unsure], g0[unsure], g1, q0[unsure])
+            bad_mv = sc <= 0
+            hit = j[unsure][bad_mv]
+            pts.append(hit)
+            gam.append(path[hit])
+            br.append(rows.branch[hit])
+            mv.append(np.ones(hit.size, dtype=bool))
+            prev.append(g0[unsure][bad_mv])
+            q_from.append(q0[unsure][bad_mv])
+    point = np.concatenate(pts).astype(np.int64)
+    return Found(
+        point=point,
+        gamma=np.concatenate(gam).astype(np.int64),
+        branch=np.concatenate(br).astype(np.int64),
+        move=np.concatenate(mv),
+        prev=np.concatenate(prev).astype(np.int64),
+        q_from=np.concatenate(q_from),
+    )
+
+
+def _lin_sweep(opt: _Optimiser, model: CollisionModel, j: I64, g0: I64, g1: I64, q0: F64) -> F64:
+    """``(K,)`` lower bounds of the clearance along the linear moves from CL point ``j − 1`` at γ grid
+    index ``g0`` (axis values ``q0 (K, 6)``) to ``j`` at ``g1``, as the controller moves them: the
+    tool frame sampled (``motion.sample``, ≤ 1 mm, ≤ 0.5°), followed through the inverse kinematics
+    on the start's branch, the arm joint-linear between samples (``sweep.check_paths``). A move
+    that leaves its branch's reach gets −inf (the motion checker reports it)."""
+    Ta, _ = opt._poses(opt.grid[g0], points=j - 1)
+    Tb, _ = opt._poses(opt.grid[g1], points=j)
+    smp = S.fractions(np.minimum(S.lin_pieces(Ta, Tb), S.MAX_SAMPLES))
+    T = S.lin_poses(Ta, Tb, smp) @ np.linalg.inv(opt.cell.flange_T_tcp)
+    robot = opt.cell.robot
+    branch = kinematics.branch_index(robot, q0)
+    q = np.asarray(kinematics.ik(robot, T)[np.arange(smp.s.size), branch[smp.move]])  # (S, 6)
+    d = np.empty_like(q)
+    d[1:] = kinematics.wrap(q[1:] - q[:-1])
+    d[smp.first] = kinematics.wrap(q[smp.first] - q0)
+    qc = q0[smp.move] + np.cumsum(np.nan_to_num(d), axis=0)
+    qc -= (np.cumsum(np.nan_to_num(d), axis=0)[smp.first] - np.nan_to_num(d)[smp.first])[smp.move]
+    lost = np.zeros(j.size, dtype=bool)
+    np.logical_or.at(lost, smp.move, ~np.isfinite(q).all(axis=1))
+    out = np.full(j.size, -np.inf)
+    ok = np.flatnonzero(~lost)
+    if ok.size:
+        rows = np.concatenate([np.arange(smp.first[i], smp.first[i] + smp.counts[i]) for i in ok.tolist()])
+        first = np.r_[0, np.cumsum(smp.counts[ok])[:-1]].astype(np.int64)
+        out[ok] = check_paths(model, qc[rows], first, smp.counts[ok], STEP).clearance
+    return out
+
+
+def _sweep(model: CollisionModel, q0: F64, q1: F64, step: float = STEP) -> F64:
+    """``(K,)`` lower bounds of the clearance along the joint-linear moves ``q0 → q1 (K, 6)``
+    sampled ``step`` apart, in chunks of at most ``sweep.MAX_SAMPLES`` samples."""
+    count = joint_move_samples(model, q0, q1, step)
+    out = np.empty(q0.shape[0])
+    lo = 0
+    while lo < count.size:
+        csum = np.cumsum(count[lo:])
+        hi = lo + max(1, int(np.searchsorted(csum, MAX_SAMPLES, side="right")))
+        out[lo:hi] = check_joint_moves(model, q0[lo:hi], q1[lo:hi], step).clearance
+        lo = hi
+    return out
+
+
+def mark(
+    opt: _Optimiser,
+    model: CollisionModel,
+    found: Found,
+    full: bool = False,
+    seen: dict[int, int] | None = None,
+) -> tuple[int, int, Counter[tuple[str, str]]]:
+    """Check around every colliding choice of ``found`` and mark what collides ``Reason.COLLISION``
+    in ``opt.store``: on the choice's branch and its wrist twin, γ outwards from the choice
+    (``WINDOW`` values a step, further on a side while its edge collides); ``full``: every γ and
+    branch of those points. A move that collides between clear poses marks the pose it arrives at.
+    -> ``(candidates checked, candidates marked, marked per (robot part, object))``."""
+    M = opt.M
+    times: dict[int, int] = {} if seen is None else seen
+    st = opt.store
+    checked = colliding = 0
+    pairs: Counter[tuple[str, str]] = Counter()
+    # a collision along a move between clear poses: both its poses are forbidden, on the branch and
+    # its wrist twin (a transition's mask bit would not do: the wind-up seams of ``turns`` recompute
+    # a segment's masks); a move found again in a later round forbids a wider band of γ around
+    # both ends (2, 4, 8 … grid steps each side): a long move sweeps the same way for nearby γ
+    for k in np.flatnonzero(found.move).tolist():
+        j, g, b, g0 = int(found.point[k]), int(found.gamma[k]), int(found.branch[k]), int(found.prev[k])
+        again = times.get(j, 0)
+        times[j] = again + 1
+        w = 0 if again == 0 else min(M // 2, 2**again)
+        for jj, gg in ((j, g), (j - 1, g0)):
+            reason = np.zeros((8, M), dtype=np.uint8)
+            reason[[b, b ^ 1], (gg + np.arange(-w, w + 1)[:, None]) % M] = Reason.COLLISION
+            st.forbid(jj, reason)
+            colliding += 2 * (2 * w + 1)
+    pose = ~found.move
+    pts, gam, br = found.point[pose], found.gamma[pose], found.branch[pose]
+    if pts.size == 0:
+        return checked, colliding, pairs
+    # the choice itself first: the plan's check found it colliding, whatever the block query's
+    # bounds (both are lower bounds, computed at other samples) say about it
+    for j, g, b in zip(pts.tolist(), gam.tolist(), br.tolist(), strict=True):
+        reason = np.zeros((8, M), dtype=np.uint8)
+        reason[b, g] = Reason.COLLISION
+        st.forbid(j, reason)
+    order = np.argsort(pts, kind="stable")
+    pts, gam, br = pts[order], gam[order], br[order]
+    _, first = np.unique(pts, return_index=True)
+    pts, gam, br = pts[first], gam[first], br[first]  # one choice per point (a departure shares it)
+    branches = np.zeros((8, pts.size), dtype=bool)
+    if full:
+        branches[:] = True
+        hit, c = _check_rows(opt, model, pts, np.broadcast_to(np.arange(M), (pts.size, M)), branches, pairs)
+        return checked + c, colliding + int(hit.sum()), pairs
+    idx = np.arange(pts.size)
+    branches[br, idx] = True
+    branches[br ^ 1, idx] = True
+    span = 2 * WINDOW + 1
+    left = np.full(pts.size, -WINDOW, dtype=np.int64)  # the outermost offsets checked so far
+    right = np.full(pts.size, WINDOW, dtype=np.int64)
+    rows = idx  # which choice each query row belongs to
+    rel = np.broadcast_to(np.arange(-WINDOW, WINDOW + 1), (pts.size, span))  # offsets from the choice
+    while rows.size:
+        cols = (gam[rows, None] + rel) % M
+        hit, c = _check_rows(opt, model, pts[rows], cols, branches[:, rows], pairs)
+        checked += c
+        colliding += int(hit.sum())
+        # a side whose outermost γ collides goes on further, until the whole circle is covered
+        edge: NDArray[np.bool_] = np.asarray(hit.any(axis=0))  # (R, span)
+        room = right[rows] - left[rows] + 1 < M
+        lo_hit = edge[np.arange(rows.size), np.argmin(rel, axis=1)] & room & (rel.min(axis=1) == left[rows])
+        hi_hit = edge[np.arange(rows.size), np.argmax(rel, axis=1)] & room & (rel.max(axis=1) == right[rows])
+        go_l, go_r = np.unique(rows[lo_hit]), np.unique(rows[hi_hit])
+        new_rel = [left[go_l, None] - span + np.arange(span), right[go_r, None] + 1 + np.arange(span)]
+        left[go_l] -= span
+        right[go_r] += span
+        rows = np.concatenate([go_l, go_r])
+        rel = np.concatenate(new_rel).reshape(-1, span)
+    return checked, colliding, pairs
+
+
+def _check_rows(
+    opt: _Optimiser,
+    model: CollisionModel,
+    pts: I64,
+    cols: I64,
+    branches: NDArray[np.bool_],
+    pairs: Counter[tuple[str, str]],
+) -> tuple[NDArray[np.bool_], int]:
+    """Check the candidates at CL points ``pts (P,)``, γ grid indices ``cols (P, W)``, of the branches
+    ``branches (8, P)`` that are otherwise feasible, and mark the colliding ones in the store ->
+    ``(collides (8, P, W), candidates checked)``."""
+    P, W = cols.shape
+    hit = np.zeros((8, P, W), dtype=bool)
+    checked = 0
+    tcp_T_flange = np.asarray(np.linalg.inv(opt.cell.flange_T_tcp), dtype=float)
+    st = opt.store
+    names_p, names_o = model.part_names, model.env.names
+    for lo in range(0, P, POINT_CHUNK):
+        hi = min(P, lo + POINT_CHUNK)
+        p = pts[lo:hi]
+        cc = cols[lo:hi]
+        coeffs = kernel.linear_pose_coeffs(opt.path.R0[p], opt.path.p[p], tcp_T_flange)  # (p, 12, 3)
+        cs = opt.cos_sin[:, cc]  # (3, p, W)
+        q, _ = kernel.ik_block(opt.kp, np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, cs)))
+        reason = st.reason[:, p[:, None], cc]  # (8, p, W)
+        check = (reason == Reason.FEASIBLE) & branches[:, lo:hi, None]
+        checked += int(check.sum())
+        need = ROOM
+        res = check_block(model, q, check, exact_below=need)
+        col = (res.clearance <= need) & check
+        hit[:, lo:hi] = col
+        if not col.any():
+            continue
+        b, i, w = np.nonzero(col)
+        for (pp, oo), num in Counter(zip(res.part[b, i, w].tolist(), res.obstacle[b, i, w].tolist(),
+                                        strict=True)).items():
+            pairs[(_name(names_p, pp), _name(names_o, oo))] += num
+        for ii in np.unique(i).tolist():
+            r = np.zeros((8, opt.M), dtype=np.uint8)
+            sel = col[:, ii]  # (8, W)
+            bb, ww = np.nonzero(sel)
+            r[bb, cc[ii, ww]] = Reason.COLLISION
+            st.forbid(int(p[ii]), r)
+    return hit, checked
+
+
+def _name(names: tuple[str, ...], k: int) -> str:
+    return names[k] if 0 <= k < len(names) else "?"
+
+
+def describe(opt: _Optimiser, j: int, branches: list[int]) -> str:
+    """Which robot part touches which object at point ``j`` on ``branches`` (for ``UnreachableError``):
+    ``"spindle body against `fixture`"`` (the most frequent pair among its colliding candidates)."""
+    model = cache.model_for(opt.cell, opt.tp)
+    if model is None:
+        return Reason.COLLISION.label
+    sel = np.zeros((8, 1), dtype=bool)
+    sel[branches] = True
+    want = (opt.store.reason[:, j] == Reason.COLLISION)[:, None, :]  # (8, 1, M)
+    q, _ = opt._ik(j, j + 1)
+    res = check_block(model, q, want & sel[:, :, None])
+    col = res.collides & want
+    if not col.any():
+        return "collision"
+    cnt = Counter(zip(res.part[col].tolist(), res.obstacle[col].tolist(), strict=True))
+    (pp, oo), _ = cnt.most_common(1)[0]
+    return f"{_name(model.part_names, pp)} against `{_name(model.env.names, oo)}`"
+
+
+def _refuse(opt: _Optimiser, model: CollisionModel, found: Found) -> None:
+    """The plan still collides after ``MAX_ROUNDS``: name the points."""
+    points: list[InfeasiblePoint] = []
+    for k in range(min(len(found), 20)):
+        j = int(found.point[k])
+        what = "the move into it" if found.move[k] else "the pose"
+        points.append(
+            InfeasiblePoint(
+                j,
+                int(opt.tp.line[j]),
+                f"collision: {what} still collides after {MAX_ROUNDS} rounds of avoidance",
+            )
+        )
+    raise UnreachableError(points, len(np.unique(found.point)), file=opt.tp.source)
+
+
+def _warnings(opt: _Optimiser, points: set[int], moves: int) -> list[str]:
+    if not points:
+        return []
+    return [
+        f"collision check: the plan avoids colliding poses at {len(points)} CL points"
+        + (f" ({moves} of them for the move into them)" if moves else "")
+    ]
+
+
+def summary(plan: Plan, avoidance: Avoidance) -> dict[str, Any]:
+    """The report's figures (``Plan.collision``): per object the smallest clearance at the plan's
+    poses (mm; resolved below ``EXACT_BELOW``, else a lower bound), where (CL point, line, robot
+    part), and what the lazy passes found. Empty without obstacles."""
+    if not avoidance.enabled:
+        return {}
+    model = cache.model_for(plan.cell, plan.toolpath)
+    if model is None:
+        return {}
+    objects = []
+    q = np.asarray(plan.q, dtype=float)
+    for res in clearance_by_obstacle(model, q, exact_below=EXACT_BELOW):
+        j = int(np.argmin(res.clearance)) if res.clearance.size else -1
+        c = float(res.clearance[j]) if j >= 0 else float("inf")
+        oi = int(res.obstacle[j]) if j >= 0 else -1
+        objects.append(
+            {
+                "object": _name(model.env.names, oi) if oi >= 0 else None,
+                "min_clearance_mm": round(c * 1000.0, 1) if np.isfinite(c) else None,
+                "resolved": bool(np.isfinite(c) and c < EXACT_BELOW),
+                "point": j + 1 if j >= 0 else None,
+                "line": int(plan.toolpath.line[j]) if j >= 0 else None,
+                "robot_part": _name(model.part_names, int(res.part[j])) if j >= 0 else None,
+            }
+        )
+    for o, name in zip(objects, model.env.names, strict=True):
+        o["object"] = name
+    return {
+        "objects": objects,
+        "colliding_candidates": avoidance.colliding,
+        "checked_candidates": avoidance.checked,
+        "points_avoided": avoidance.points,
+        "moves_avoided": avoidance.moves,
+        "rounds": avoidance.rounds,
+        "by_pair": {f"{p} / {o}": n for (p, o), n in sorted(avoidance.pairs.items(), key=lambda x: -x[1])},
+        "seconds": round(avoidance.seconds, 3),
+        "map": "collisions found by the search's checks near the plan (its branch and wrist twin); "
+        "other candidates unchecked",
+    }
+
+
+def with_summary(plan: Plan, avoidance: Avoidance) -> Plan:
+    """``plan`` with ``collision = summary(plan, avoidance)`` and the lazy passes' time in its
+    ``stage_seconds`` (the plan itself unchanged; without obstacles ``plan`` as it is)."""
+    if not avoidance.enabled:
+        return plan
+    t0 = time.perf_counter()
+    info = summary(plan, avoidance)
+    seconds = dict(plan.stage_seconds)
+    seconds["collide"] = seconds.get("collide", 0.0) + time.perf_counter() - t0
+    return dataclasses.replace(plan, collision=info, stage_seconds=seconds)

@@ -1,0 +1,125 @@
+"""Collisions in the search: the plan avoids what collides, the γ map and the report show it, and a
+path that cannot avoid an object is refused with the object and the robot part named."""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+
+import numpy as np
+import pytest
+from conftest import make_cell
+from test_optimise_search import wavy_path
+
+from postproc.collision import cache
+from postproc.collision.query import check_joints
+from postproc.collision.setup import CollisionSetup, Obstacle, ToolBody
+from postproc.collision.sweep import check_joint_moves
+from postproc.errors import UnreachableError
+from postproc.optimise.plan import Reason
+from postproc.optimise.search import optimise
+from postproc.robot import kinematics as K
+
+
+def _spindle() -> tuple[ToolBody, ...]:
+    return (
+        ToolBody(name="spindle body", shape="cylinder", frame="tcp", a=np.array([0.0, 0.0, 0.12]),
+                 b=np.array([0.0, 0.0, 0.33]), radius=0.07),
+        ToolBody(name="bracket", shape="box", frame="flange", pose=_at([0.02, 0.0, 0.02]),
+                 size=np.array([0.16, 0.14, 0.04])),
+    )
+
+
+def _at(xyz: list[float]) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = xyz
+    return T
+
+
+def _with(cell: object, *obstacles: Obstacle) -> object:
+    setup = CollisionSetup(bodies=_spindle(), cutter_diameter=0.012, cutter_length=0.06, obstacles=obstacles)
+    return dataclasses.replace(cell, collision=setup)  # type: ignore[type-var]
+
+
+def long_path():
+    """``wavy_path`` stretched to 0.9 m along x: an object placed at its middle is far from the
+    retract and approach moves at its ends."""
+    tp = wavy_path()
+    return dataclasses.replace(tp, xyz=tp.xyz * np.array([3.0, 1.0, 1.0]))
+
+
+@pytest.fixture(scope="module")
+def free():
+    """The cell's collision model without obstacles, and the plan without them."""
+    cell = _with(make_cell())
+    plan = optimise(long_path(), make_cell())
+    return cell, plan
+
+
+def _bracket_box(cell: object, q: np.ndarray) -> Obstacle:
+    """A 30 mm box (base frame) 300 mm behind the flange at the joint values ``q (6,)``: in the wrist
+    there, 500 mm from the tool axis, so that a turn about the tool axis takes the wrist away."""
+    F = K.fk(cell.robot, q[None])[0]  # type: ignore[attr-defined]
+    centre = F[:3, :3] @ np.array([0.0, 0.0, -0.3]) + F[:3, 3]
+    return Obstacle(name="post", frame="base", pose=_at(list(centre)), margin=0.005, part=False,
+                    size=np.array([0.03, 0.03, 0.03]))
+
+
+def test_a_cell_without_obstacles_has_no_collision_figures(free):
+    _, plan = free
+    assert plan.collision == {}
+    assert not np.any(plan.map_reason == Reason.COLLISION)
+
+
+def test_the_plan_turns_away_from_an_object_where_the_free_plan_would_hit_it(free):
+    cell0, plan0 = free
+    mid = len(plan0) // 2
+    cell = _with(make_cell(), _bracket_box(cell0, plan0.q[mid]))
+    model = cache.model_for(cell)
+    assert model is not None
+    before = check_joints(model, plan0.q, exact_below=0.0)
+    assert before.collides[mid]  # the free plan runs its bracket through the box
+    plan = optimise(long_path(), cell)
+    after = check_joints(model, plan.q, exact_below=0.0)
+    assert not after.collides.any()
+    moves = check_joint_moves(model, plan.q[:-1], plan.q[1:])
+    assert np.all(moves.clearance > 0)  # and the moves between the points are clear along their sweep
+    assert abs(np.angle(np.exp(1j * (plan.gamma[mid] - plan0.gamma[mid])))) > np.deg2rad(3)
+    # the γ map shows what the search found, in its own code; the report counts and places it
+    assert np.any(plan.map_reason[mid] == Reason.COLLISION)
+    info = plan.collision
+    assert info["colliding_candidates"] >= int(np.sum(plan.map_reason == Reason.COLLISION))
+    (obj,) = info["objects"]
+    assert obj["object"] == "post" and obj["min_clearance_mm"] > 0
+    assert obj["robot_part"] in model.part_names and 1 <= obj["point"] <= len(plan)
+    assert obj["line"] == int(plan.toolpath.line[obj["point"] - 1])
+    # stiffness is the price: never more than the free plan's
+    assert plan.kappa.sum() <= plan0.kappa.sum() * (1 + 1e-9)
+
+
+def test_an_object_in_the_way_at_every_gamma_is_named_in_the_error(free):
+    cell0, plan0 = free
+    mid = len(plan0) // 2
+    # a 20 mm cube on the tool axis 160 mm above the tool tip: the coaxial spindle body meets it at
+    # every γ, at this point and its neighbours
+    tp = long_path()
+    F = K.fk(cell0.robot, plan0.q[mid][None])[0] @ cell0.flange_T_tcp  # type: ignore[attr-defined]
+    centre = F[:3, 3] + 0.16 * (-F[:3, 2])
+    wall = Obstacle(name="wall", frame="base", pose=_at(list(centre)), margin=0.005, part=False,
+                    size=np.array([0.02, 0.02, 0.02]))
+    with pytest.raises(UnreachableError) as err:
+        optimise(tp, _with(make_cell(), wall))
+    pts = err.value.points
+    assert re.search(r"(spindle body|flange) against `wall`", pts[0].reason)
+    assert abs(pts[0].index - mid) < 20 and all(p.line == int(tp.line[p.index]) for p in pts)
+    assert f"point {pts[0].index + 1} (line {pts[0].line}): {pts[0].reason}" in str(err.value)
+    assert err.value.plan is not None and np.all(err.value.plan.map_reason[mid] != Reason.FEASIBLE)
+
+
+def test_collisions_switched_off_leave_the_plan_as_without_obstacles(free):
+    cell0, plan0 = free
+    cell = _with(make_cell(), _bracket_box(cell0, plan0.q[len(plan0) // 2]))
+    off = dataclasses.replace(cell, collision=dataclasses.replace(cell.collision, enabled=False))
+    plan = optimise(long_path(), off)
+    np.testing.assert_array_equal(plan.gamma, plan0.gamma)
+    assert plan.collision == {}
