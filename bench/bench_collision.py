@@ -12,7 +12,8 @@
    clearance never above coal's, the largest and the mean difference where small.
 4. **The 20k-point benchmark** (``bench_optimise.make_path(20000)``, 57.6 M candidates) with the
    part as a ≥ 100k-triangle mesh plus the fixture and the table: ``optimise`` without obstacles
-   against ``optimise``'s evaluation plus ``check_block`` on its otherwise feasible candidates.
+   against ``optimise`` with them (the lazy search, on by default), in the same run; and, for
+   comparison, ``check_block`` on every otherwise feasible candidate (the eager alternative).
 
     python bench/bench_collision.py [--quick] [--json out.json]
 """
@@ -33,6 +34,7 @@ from postproc.cl.reader import read_toolpath
 from postproc.collision.block import check_block
 from postproc.collision.model import cutter_from_toolpath, prepare
 from postproc.collision.query import check_joints
+from postproc.errors import PostprocError
 from postproc.optimise.plan import Reason
 from postproc.optimise.search import _Optimiser, optimise
 from postproc.robot.cell import load_cell
@@ -211,8 +213,19 @@ def bench_20k(n: int) -> dict[str, object]:
         t_prep = time.perf_counter() - t0
     plain = dataclasses.replace(cell, collision=None)
     t0 = time.perf_counter()
-    optimise(tp, plain)
+    free = optimise(tp, plain)
     t_opt = time.perf_counter() - t0
+    # the real thing, on by default: optimise with the obstacles (the lazy search, the prepared
+    # model and the motion checker's sweeps included), timed in the same run
+    t0 = time.perf_counter()
+    try:
+        plan = optimise(tp, cell)
+        status = "clear"
+        info = plan.collision
+        kappa_cost = round(float(1.0 - plan.kappa.mean() / free.kappa.mean()), 4)
+    except PostprocError as exc:
+        status, info, kappa_cost = f"refused: {str(exc)[:300]}", {}, None
+    t_on = time.perf_counter() - t0
     opt = _Optimiser(tp, plain, None, None, None, None)
     opt.prepare()
     M = opt.M
@@ -238,6 +251,11 @@ def bench_20k(n: int) -> dict[str, object]:
         "optimise_without_obstacles_s": round(t_opt, 2),
         "checked_candidates": n_chk,
         "colliding": n_coll,
+        "optimise_with_obstacles_s": round(t_on, 2),
+        "measured_ratio": round(t_on / t_opt, 3),
+        "with_obstacles": status,
+        "kappa_mean_cost": kappa_cost,
+        "lazy": {k: info.get(k) for k in ("rounds", "checked_candidates", "colliding_candidates", "seconds")},
         "check_block_s_one_thread": round(t_col, 2),
         "estimated_ratio_one_thread": round((t_opt + t_col + t_prep) / t_opt, 3),
         "estimated_ratio_two_threads": round((t_opt + t_col / 2 + t_prep) / t_opt, 3),

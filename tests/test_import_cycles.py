@@ -18,7 +18,7 @@ SCRIPT = ROOT / "scripts" / "check_imports.py"
 #: The helper modules of ``optimise.search`` (assemble, baselines, choose, failure, safe, turns)
 #: take the running ``_Optimiser`` (a type-only import back into search) and search calls into
 #: them. All of them are removed by the stage pipeline (issue 14, phase 2); ``safe`` came with the
-#: safe-motion work (issue 11) in the same pattern.
+#: safe-motion work (issue 11) in the same pattern, ``collide`` with the collision search (issue 12).
 KNOWN_CYCLES: frozenset[tuple[str, ...]] = frozenset(
     {
         ("postproc.optimise.assemble", "postproc.optimise.search"),
@@ -30,6 +30,14 @@ KNOWN_CYCLES: frozenset[tuple[str, ...]] = frozenset(
         ("postproc.optimise.failure", "postproc.optimise.search"),
         ("postproc.optimise.safe", "postproc.optimise.search"),
         ("postproc.optimise.search", "postproc.optimise.turns"),
+        ("postproc.optimise.assemble", "postproc.optimise.search", "postproc.optimise.collide"),
+        ("postproc.optimise.assemble", "postproc.optimise.search", "postproc.optimise.failure",
+         "postproc.optimise.collide"),
+        ("postproc.optimise.choose", "postproc.optimise.search", "postproc.optimise.collide"),
+        ("postproc.optimise.choose", "postproc.optimise.search", "postproc.optimise.failure",
+         "postproc.optimise.collide"),
+        ("postproc.optimise.collide", "postproc.optimise.search"),
+        ("postproc.optimise.collide", "postproc.optimise.search", "postproc.optimise.failure"),
     }
 )
 

@@ -267,13 +267,14 @@ def check_paths(
     unsure = pairs[~(pb > 0.5 * s)]
     if unsure.size:
         n_samp = joint_move_samples(model, q[unsure - 1], q[unsure], s)
-        if int(n_samp.sum()) > MAX_SAMPLES:
-            raise ValueError(
-                f"the paths need {int(n_samp.sum())} samples at {s * 1000:g} mm (limit {MAX_SAMPLES})"
-            )
-        sw = check_joint_moves(model, q[unsure - 1], q[unsure], s)
+        sw_c = np.empty(unsure.size)
+        lo = 0
+        while lo < unsure.size:  # in chunks of at most MAX_SAMPLES samples (one piece may not exceed it)
+            hi = lo + max(1, int(np.searchsorted(np.cumsum(n_samp[lo:]), MAX_SAMPLES, side="right")))
+            sw_c[lo:hi] = check_joint_moves(model, q[unsure[lo:hi] - 1], q[unsure[lo:hi]], s).clearance
+            lo = hi
         pos = np.searchsorted(pairs, unsure)
-        low[pos] = sw.clearance  # the sweep replaces the pieces' coarse bound
+        low[pos] = sw_c  # the sweep replaces the pieces' coarse bound
     piece_owner = owner[pairs]
     worst = np.full(K, np.inf)
     np.minimum.at(worst, piece_owner, low)

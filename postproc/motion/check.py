@@ -136,6 +136,16 @@ class MotionCheck:
         jm = self.moves.joint & np.isfinite(self.clearance)
         k_dev = int(np.nanargmax(np.where(has, dev, -np.inf))) if has.any() else None
         k_clr = int(np.nanargmin(np.where(jm, self.clearance, np.inf))) if jm.any() else None
+        col = self.collision
+        k_col = None
+        if col is not None and np.isfinite(col).any():
+            k_col = int(np.nanargmin(np.where(np.isfinite(col), col, np.inf)))
+        extra: dict[str, Any] = {}
+        if k_col is not None and col is not None:
+            extra = {
+                "min_collision_clearance_mm": round(float(col[k_col]) * 1000.0, 3),
+                "min_collision_clearance_at": describe(self.moves, k_col, plan),
+            }
         return {
             "moves": len(self.moves),
             "linear_moves": int(lin.sum()),
@@ -149,7 +159,7 @@ class MotionCheck:
             "keepout": self.keepout.as_dict(),
             "violations": len(self.violations),
             "notes": list(self.notes),
-        }
+        } | extra
 
 
 def describe(mv: MoveTable, k: int, plan: Plan | None = None) -> str:

@@ -157,11 +157,12 @@ def avoid(opt: _Optimiser) -> Avoidance:
     if len(found):
         _refuse(opt, model, found)
     opt.warnings.extend(_warnings(opt, marked_points, n_moves))
+    del colliding  # counted with repeats; the store holds the marks
     return Avoidance(
         enabled=True,
         rounds=rounds,
         checked=checked,
-        colliding=colliding,
+        colliding=int(np.count_nonzero(opt.store.reason == Reason.COLLISION)),
         points=len(marked_points),
         moves=n_moves,
         pairs=dict(pairs),
@@ -488,6 +489,8 @@ def summary(plan: Plan, avoidance: Avoidance) -> dict[str, Any]:
         "rounds": avoidance.rounds,
         "by_pair": {f"{p} / {o}": n for (p, o), n in sorted(avoidance.pairs.items(), key=lambda x: -x[1])},
         "seconds": round(avoidance.seconds, 3),
+        "motion_min_clearance_mm": plan.motion.get("min_collision_clearance_mm"),
+        "motion_min_clearance_at": plan.motion.get("min_collision_clearance_at"),
         "map": "collisions found by the search's checks near the plan (its branch and wrist twin); "
         "other candidates unchecked",
     }

@@ -278,8 +278,10 @@ def build_figure(plan: Plan, *, dpi: int = 110, max_columns: int = MAX_COLUMNS) 
                               label=label))
     for code, name in enumerate(REASONS):
         if code != Reason.FEASIBLE and counts[code]:
-            handles.append(Patch(facecolor=_hex(REASON_COLOURS[name]), edgecolor="0.3",
-                                 label=f"{name} ({_share(counts[code], counts.sum())})"))
+            label = f"{name} ({_share(counts[code], counts.sum())})"
+            if code == Reason.COLLISION:  # the search checks lazily: only near the plan
+                label = f"collision near the plan ({_share(counts[code], counts.sum())}; rest unchecked)"
+            handles.append(Patch(facecolor=_hex(REASON_COLOURS[name]), edgecolor="0.3", label=label))
     no_data = int(np.count_nonzero(~np.isfinite(plan.map_kappa) & (plan.map_reason == Reason.FEASIBLE)))
     if no_data:
         handles.append(Patch(facecolor=_hex(NO_DATA_COLOUR), edgecolor="0.3",

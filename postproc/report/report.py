@@ -393,6 +393,7 @@ def build_report(
         "options": jsonable(dict(options)),
         "segments": _segments(plan),
         "motion": _motion(plan),
+        "collision": {str(k): jsonable(v) for k, v in plan.collision.items()},
         "transitions": _transitions(plan),
         "points": {
             "line": _ints(tp.line),
