@@ -38,6 +38,11 @@ KNOWN_CYCLES: frozenset[tuple[str, ...]] = frozenset(
          "postproc.optimise.collide"),
         ("postproc.optimise.collide", "postproc.optimise.search"),
         ("postproc.optimise.collide", "postproc.optimise.search", "postproc.optimise.failure"),
+        ("postproc.optimise.assemble", "postproc.optimise.search",
+         "postproc.optimise.safe", "postproc.optimise.collide"),
+        ("postproc.optimise.choose", "postproc.optimise.search",
+         "postproc.optimise.safe", "postproc.optimise.collide"),
+        ("postproc.optimise.collide", "postproc.optimise.search", "postproc.optimise.safe"),
     }
 )
 

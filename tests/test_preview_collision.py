@@ -4,6 +4,7 @@ shows is the collision query's."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -89,7 +90,10 @@ def test_obstacles_sit_in_the_base_frame_where_the_cell_puts_them(cell):
 
 
 def test_page_clearance_is_the_collision_query_at_the_shown_poses(cell):
-    plan = optimise(read_toolpath(SAMPLE), cell)
+    # planned without the collision check (the 3+2 sample does not fit this cell at every point),
+    # shown with it
+    off = dataclasses.replace(cell, collision=dataclasses.replace(cell.collision, enabled=False))
+    plan = dataclasses.replace(optimise(read_toolpath(SAMPLE), off), cell=cell)
     clearance = clearance_function(plan)
     assert clearance is not None
     data = preview_data(plan, clearance=clearance)

@@ -58,6 +58,7 @@ I64 = NDArray[np.int64]
 WINDOW = 12  # γ values checked on each side of a colliding choice per step
 FULL_AFTER = 6  # from this round on, colliding points are checked at every γ and branch
 MAX_ROUNDS = 12
+DROP_ROUNDS = 2  # as ``safe.SMALL_ROUNDS``: the safe-motion stage's rounds that drop small turns
 POINT_CHUNK = 256  # CL points per block query (bounds the joint values held at once)
 #: clearances of the plan's poses are resolved up to this (m), so that most moves between clear
 #: poses are proven clear by their ends alone (``_moves``)
@@ -126,34 +127,49 @@ def avoid(opt: _Optimiser) -> Avoidance:
     seen: dict[int, int] = {}  # CL point -> rounds in which the move into it collided
     empty = np.zeros(0, dtype=np.int64)
     found = Found(empty, empty, empty, np.zeros(0, dtype=bool), empty, np.zeros((0, 6)))
-    for rnd in range(MAX_ROUNDS + 1):
-        if opt.store.mask_edits != edits:
-            solved.clear()
-            edits = opt.store.mask_edits
-        t0 = time.perf_counter()
-        choice = choose.choose(opt, segs, solved)
-        path, _, first = choose.final_paths(opt, choice)
-        rows = assemble.rows(opt, choice, path, first)
-        opt._tick("collide_dp", t0)
-        rounds += 1
-        t0 = time.perf_counter()
-        found = find(model, opt, rows, path)
-        if len(found) == 0 or rnd == MAX_ROUNDS:
+    soft = set(opt.candidates.tolist())
+    rnd = 0
+    for outer in range(DROP_ROUNDS + 1):
+        # the segments the safe-motion stage will end with: it drops the reconfigurations too small to
+        # be worth their moves and those without a clear point, and solves again (``safe.safe_plan``)
+        segs = opt._segments(sorted(soft))
+        while True:
+            if opt.store.mask_edits != edits:
+                solved.clear()
+                edits = opt.store.mask_edits
+            t0 = time.perf_counter()
+            choice = choose.choose(opt, segs, solved)
+            path, _, first = choose.final_paths(opt, choice)
+            rows = assemble.rows(opt, choice, path, first)
+            opt._tick("collide_dp", t0)
+            rounds += 1
+            t0 = time.perf_counter()
+            found = find(model, opt, rows, path)
+            if len(found) == 0 or rnd == MAX_ROUNDS:
+                opt._tick("collide", t0)
+                break
+            n_moves += int(found.move.sum())
+            full = rnd + 1 >= FULL_AFTER
+            rnd += 1
+            c, k, p = mark(opt, model, found, full, seen)
+            checked += c
+            colliding += k
+            pairs.update(p)
+            pts = set(found.point.tolist())
+            marked_points |= pts
+            edits = opt.store.mask_edits  # our own mask edits: only the segments they touch go stale
+            # segments holding a marked point are solved again; the others keep their results
+            for key in [key for key in solved if any(key[0] <= j < key[1] for j in pts)]:
+                del solved[key]
             opt._tick("collide", t0)
+        if len(found) or outer == DROP_ROUNDS:
             break
-        n_moves += int(found.move.sum())
-        full = rnd + 1 >= FULL_AFTER
-        c, k, p = mark(opt, model, found, full, seen)
-        checked += c
-        colliding += k
-        pairs.update(p)
-        pts = set(found.point.tolist())
-        marked_points |= pts
-        edits = opt.store.mask_edits  # our own mask edits: only the segments they touch go stale
-        # segments holding a marked point are solved again; the others keep their results
-        for key in [key for key in solved if any(key[0] <= j < key[1] for j in pts)]:
-            del solved[key]
+        t0 = time.perf_counter()
+        _, _, failed, small = assemble.build_transitions(opt, rows, opt.poses, {}, drop_small=True)
         opt._tick("collide", t0)
+        if not failed and not small:
+            break
+        soft -= set(failed) | set(small)
     if len(found):
         _refuse(opt, model, found)
     opt.warnings.extend(_warnings(opt, marked_points, n_moves))
@@ -168,6 +184,21 @@ def avoid(opt: _Optimiser) -> Avoidance:
         pairs=dict(pairs),
         seconds=time.perf_counter() - t_start,
     )
+
+
+def recheck(opt: _Optimiser, rows: assemble.Rows, path: I64) -> bool:
+    """The safe-motion stage's hook: its rounds may end with other segments than ``avoid`` solved
+    (a reconfiguration whose moves collide is dropped), so each round's plan is checked as in
+    ``avoid``; True when something collided and was marked (the round is solved again)."""
+    model = cache.model_for(opt.cell, opt.tp)
+    if model is None or len(opt.tp) == 0:
+        return False
+    t0 = time.perf_counter()
+    found = find(model, opt, rows, path)
+    if len(found):
+        mark(opt, model, found, seen={int(j): 1 for j in found.point[found.move]})
+    opt._tick("collide", t0)
+    return bool(len(found))
 
 
 def find(model: CollisionModel, opt: _Optimiser, rows: assemble.Rows, path: I64) -> Found:

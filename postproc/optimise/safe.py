@@ -24,7 +24,7 @@ import numpy as np
 
 from postproc.motion import check as motion_check
 from postproc.motion import cycle
-from postproc.optimise import assemble, choose, transitions
+from postproc.optimise import assemble, choose, collide, transitions
 from postproc.optimise.plan import Plan, Transition
 
 if TYPE_CHECKING:
@@ -55,6 +55,8 @@ def safe_plan(opt: _Optimiser) -> Plan:
         path, reach, first = choose.final_paths(opt, choice)
         opt._tick("dp", t0)
         rows = assemble.rows(opt, choice, path, first)
+        if collide.recheck(opt, rows, path):  # the segments changed since collide.avoid: solve again
+            continue
         base: Plan | None = None  # this round's plan; only its moves change in the loop below
         changed: set[int] | None = None  # transitions (by position) to check again; None: all
         rebuild = False
