@@ -7,7 +7,7 @@ Usage: python samples/make_meshes.py [--out samples/cells/meshes] [--grid 251x20
   as a closed triangle mesh; the default grid gives 100 800 triangles on the top alone, the size of
   a real CAM part export.
 * ``fixture.stl``: a pedestal under the part (z −250..0) and a clamping plate along its far side
-  (y 240..270, x 60..240, up to z 80 by default, 30 mm above the part's top): tall enough that the
+  (y 240..270, x 60..240, up to z 40 by default, 10 mm below the part's top): tall enough that the
   spindle, the bracket and the wrist meet it at some γ on the passes near it, not at every γ.
   Boxes, closed and disjoint.
 
@@ -124,7 +124,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=HERE / "cells" / "meshes")
     parser.add_argument("--grid", default="251x201", help="part height-field grid, NXxNY")
-    parser.add_argument("--wall", type=float, default=80.0, help="clamping plate height, mm")
+    parser.add_argument("--wall", type=float, default=40.0, help="clamping plate height, mm")
     args = parser.parse_args()
     nx, ny = (int(v) for v in args.grid.lower().split("x"))
     args.out.mkdir(parents=True, exist_ok=True)

@@ -186,10 +186,11 @@ def avoid(opt: _Optimiser) -> Avoidance:
     )
 
 
-def recheck(opt: _Optimiser, rows: assemble.Rows, path: I64) -> bool:
+def recheck(opt: _Optimiser, rows: assemble.Rows, path: I64, solved: choose.Solved) -> bool:
     """The safe-motion stage's hook: its rounds may end with other segments than ``avoid`` solved
     (a reconfiguration whose moves collide is dropped), so each round's plan is checked as in
-    ``avoid``; True when something collided and was marked (the round is solved again)."""
+    ``avoid``; True when something collided and was marked (then the segments holding a marked
+    point are dropped from ``solved`` and the caller solves again)."""
     model = cache.model_for(opt.cell, opt.tp)
     if model is None or len(opt.tp) == 0:
         return False
@@ -197,6 +198,9 @@ def recheck(opt: _Optimiser, rows: assemble.Rows, path: I64) -> bool:
     found = find(model, opt, rows, path)
     if len(found):
         mark(opt, model, found, seen={int(j): 1 for j in found.point[found.move]})
+        pts = set(found.point.tolist())
+        for key in [key for key in solved if any(key[0] <= j < key[1] for j in pts)]:
+            del solved[key]
     opt._tick("collide", t0)
     return bool(len(found))
 

@@ -55,8 +55,12 @@ def safe_plan(opt: _Optimiser) -> Plan:
         path, reach, first = choose.final_paths(opt, choice)
         opt._tick("dp", t0)
         rows = assemble.rows(opt, choice, path, first)
-        if collide.recheck(opt, rows, path):  # the segments changed since collide.avoid: solve again
-            continue
+        for _ in range(collide.MAX_ROUNDS):  # other segments than collide.avoid solved may collide
+            if not collide.recheck(opt, rows, path, solved):
+                break
+            choice = choose.choose(opt, segs, solved)
+            path, reach, first = choose.final_paths(opt, choice)
+            rows = assemble.rows(opt, choice, path, first)
         base: Plan | None = None  # this round's plan; only its moves change in the loop below
         changed: set[int] | None = None  # transitions (by position) to check again; None: all
         rebuild = False
