@@ -12,8 +12,7 @@
    clearance never above coal's, the largest and the mean difference where small.
 4. **The 20k-point benchmark** (``bench_optimise.make_path(20000)``, 57.6 M candidates) with the
    part as a ≥ 100k-triangle mesh plus the fixture and the table: ``optimise`` without obstacles
-   against ``optimise`` with them (the lazy search, on by default), in the same run; and, for
-   comparison, ``check_block`` on every otherwise feasible candidate (the eager alternative).
+   against ``optimise``'s evaluation plus ``check_block`` on its otherwise feasible candidates.
 
     python bench/bench_collision.py [--quick] [--json out.json]
 """
@@ -34,9 +33,9 @@ from postproc.cl.reader import read_toolpath
 from postproc.collision.block import check_block
 from postproc.collision.model import cutter_from_toolpath, prepare
 from postproc.collision.query import check_joints
-from postproc.errors import PostprocError
 from postproc.optimise.plan import Reason
-from postproc.optimise.search import _Optimiser, optimise
+from postproc.optimise.problem import Problem, build_problem
+from postproc.optimise.search import optimise
 from postproc.robot.cell import load_cell
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -44,8 +43,8 @@ sys.path.insert(0, str(ROOT / "bench"))
 sys.path.insert(0, str(ROOT / "samples"))
 
 
-def blocks_of(opt: _Optimiser) -> list[tuple[int, int]]:
-    return list(opt._blocks())
+def blocks_of(problem: Problem) -> list[tuple[int, int]]:
+    return list(problem.blocks())
 
 
 def share(cell_path: Path, cls: Path, limit: int | None) -> dict[str, object]:
@@ -54,22 +53,19 @@ def share(cell_path: Path, cls: Path, limit: int | None) -> dict[str, object]:
     t0 = time.perf_counter()
     model = prepare(cell, cutter_from_toolpath(tp))
     t_prep = time.perf_counter() - t0
-    opt = _Optimiser(tp, cell, None, None, None, None)
-    opt.prepare()
-    M = opt.M
-    opt.cos_sin = np.stack([np.ones(M), np.cos(opt.grid), np.sin(opt.grid)])
+    problem = build_problem(tp, cell)
     n_feas = n_coll = 0
     cells_feas = cells_all = 0
     by_obj: dict[str, int] = {}
     by_part: dict[str, int] = {}
     t_eval = t_col = 0.0
     point_share = []
-    blocks = blocks_of(opt)[:limit] if limit else blocks_of(opt)
+    blocks = blocks_of(problem)[:limit] if limit else blocks_of(problem)
     for lo, hi in blocks:
         t0 = time.perf_counter()
-        opt._kernel(lo, hi)  # the optimiser's own evaluation of the block (for the time ratio)
+        problem.evaluate_block(lo, hi)  # the optimiser's own evaluation of the block (for the time ratio)
         t1 = time.perf_counter()
-        q, reason = opt._ik(lo, hi)
+        q, reason = problem.ik(lo, hi)
         chk = reason == Reason.FEASIBLE
         t2 = time.perf_counter()
         res = check_block(model, q, chk)
@@ -213,28 +209,15 @@ def bench_20k(n: int) -> dict[str, object]:
         t_prep = time.perf_counter() - t0
     plain = dataclasses.replace(cell, collision=None)
     t0 = time.perf_counter()
-    free = optimise(tp, plain)
+    optimise(tp, plain)
     t_opt = time.perf_counter() - t0
-    # the real thing, on by default: optimise with the obstacles (the lazy search, the prepared
-    # model and the motion checker's sweeps included), timed in the same run
-    t0 = time.perf_counter()
-    try:
-        plan = optimise(tp, cell)
-        status = "clear"
-        info = plan.collision
-        kappa_cost = round(float(1.0 - plan.kappa.mean() / free.kappa.mean()), 4)
-    except PostprocError as exc:
-        status, info, kappa_cost = f"refused: {str(exc)[:300]}", {}, None
-    t_on = time.perf_counter() - t0
-    opt = _Optimiser(tp, plain, None, None, None, None)
-    opt.prepare()
-    M = opt.M
-    opt.cos_sin = np.stack([np.ones(M), np.cos(opt.grid), np.sin(opt.grid)])
+    problem = build_problem(tp, plain)
+    M = problem.M
     t_col = t_ik = 0.0
     n_chk = n_coll = 0
-    for lo, hi in blocks_of(opt):
+    for lo, hi in blocks_of(problem):
         t0 = time.perf_counter()
-        q, reason = opt._ik(lo, hi)
+        q, reason = problem.ik(lo, hi)
         t1 = time.perf_counter()
         chk = reason == Reason.FEASIBLE
         res = check_block(model, q, chk)
@@ -251,11 +234,6 @@ def bench_20k(n: int) -> dict[str, object]:
         "optimise_without_obstacles_s": round(t_opt, 2),
         "checked_candidates": n_chk,
         "colliding": n_coll,
-        "optimise_with_obstacles_s": round(t_on, 2),
-        "measured_ratio": round(t_on / t_opt, 3),
-        "with_obstacles": status,
-        "kappa_mean_cost": kappa_cost,
-        "lazy": {k: info.get(k) for k in ("rounds", "checked_candidates", "colliding_candidates", "seconds")},
         "check_block_s_one_thread": round(t_col, 2),
         "estimated_ratio_one_thread": round((t_opt + t_col + t_prep) / t_opt, 3),
         "estimated_ratio_two_threads": round((t_opt + t_col / 2 + t_prep) / t_opt, 3),

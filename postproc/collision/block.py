@@ -198,3 +198,18 @@ def check_block(
     part[bi, pi, mi] = np.stack([it[1] for it in items])[k, cols]
     obst[bi, pi, mi] = np.stack([it[2] for it in items])[k, cols]
     return Clearance(clear, part, obst)
+
+
+def describe_pairs(model: CollisionModel, q: Array, mask: NDArray[np.bool_]) -> str:
+    """The most frequent (robot part, object) pair among the colliding candidates ``mask (8, P, M)``
+    of joint values ``q (8, 6, P, M)``: ``"spindle body against `fixture`"`` (for error messages);
+    ``"collision"`` when the block query finds none of them in contact."""
+    res = check_block(model, q, mask)
+    col = res.collides & mask
+    if not col.any():
+        return "collision"
+    pairs = list(zip(res.part[col].tolist(), res.obstacle[col].tolist(), strict=True))
+    pp, oo = max(set(pairs), key=pairs.count)
+    part = model.part_names[pp] if 0 <= pp < len(model.part_names) else "the robot"
+    obst = model.env.names[oo] if 0 <= oo < len(model.env.names) else "an object"
+    return f"{part} against `{obst}`"

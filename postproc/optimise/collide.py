@@ -17,7 +17,8 @@ optimisation, and almost all of them are far from where the plan goes. So the ch
    the colliding points are checked at every γ and branch; a plan still colliding after
    ``MAX_ROUNDS`` is refused (``UnreachableError``, naming the points and the objects).
 
-``avoid(opt) -> Avoidance`` runs the rounds before the safe-motion stage (``safe.safe_plan``),
+``avoid(problem, store, timings) -> Avoidance`` runs the rounds before the safe-motion stage
+(``safe.plan_motion``, whose rounds call ``recheck`` on their own plans),
 which then plans the moves between the cuts on the cleared store; the motion checker checks those
 moves and the executed CL motion against the same model (``postproc.motion.check``).
 ``summary(plan, avoidance)`` gives the report's figures: the smallest clearance per object along the
@@ -33,7 +34,7 @@ import dataclasses
 import time
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -47,10 +48,9 @@ from postproc.errors import InfeasiblePoint, UnreachableError
 from postproc.motion import sample as S
 from postproc.optimise import assemble, choose, kernel
 from postproc.optimise.plan import Plan, Reason
+from postproc.optimise.problem import Problem, Timings
+from postproc.optimise.store import CandidateStore
 from postproc.robot import kinematics
-
-if TYPE_CHECKING:
-    from postproc.optimise.search import _Optimiser
 
 F64 = NDArray[np.float64]
 I64 = NDArray[np.int64]
@@ -90,6 +90,7 @@ class Avoidance:
     moves: int = 0
     pairs: dict[tuple[str, str], int] = field(default_factory=dict)
     seconds: float = 0.0
+    warnings: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -109,17 +110,17 @@ class Found:
         return int(self.point.size)
 
 
-def avoid(opt: _Optimiser) -> Avoidance:
-    """The lazy rounds (module docstring) on ``opt``'s candidate store; a no-op without obstacles.
+def avoid(problem: Problem, store: CandidateStore, timings: Timings) -> Avoidance:
+    """The lazy rounds (module docstring) on the candidate ``store``; a no-op without obstacles.
     Raises ``UnreachableError`` when no clear plan exists (the programme's own error, which names
     collisions as a reason) or the plan still collides after ``MAX_ROUNDS``."""
-    model = cache.model_for(opt.cell, opt.tp)
-    if model is None or len(opt.tp) == 0:
+    model = cache.model_for(problem.cell, problem.toolpath)
+    if model is None or len(problem.toolpath) == 0:
         return Avoidance(enabled=model is not None)
     t_start = time.perf_counter()
-    segs = opt._segments()
+    segs = problem.segments()
     solved: choose.Solved = {}
-    edits = opt.store.mask_edits
+    edits = store.mask_edits
     checked = colliding = n_moves = 0
     marked_points: set[int] = set()
     pairs: Counter[tuple[str, str]] = Counter()
@@ -127,89 +128,98 @@ def avoid(opt: _Optimiser) -> Avoidance:
     seen: dict[int, int] = {}  # CL point -> rounds in which the move into it collided
     empty = np.zeros(0, dtype=np.int64)
     found = Found(empty, empty, empty, np.zeros(0, dtype=bool), empty, np.zeros((0, 6)))
-    soft = set(opt.candidates.tolist())
+    soft = set(problem.candidates.tolist())
     rnd = 0
     for outer in range(DROP_ROUNDS + 1):
         # the segments the safe-motion stage will end with: it drops the reconfigurations too small to
         # be worth their moves and those without a clear point, and solves again (``safe.safe_plan``)
-        segs = opt._segments(sorted(soft))
+        segs = problem.segments(sorted(soft))
         while True:
-            if opt.store.mask_edits != edits:
+            if store.mask_edits != edits:
                 solved.clear()
-                edits = opt.store.mask_edits
+                edits = store.mask_edits
             t0 = time.perf_counter()
-            choice = choose.choose(opt, segs, solved)
-            path, _, first = choose.final_paths(opt, choice)
-            rows = assemble.rows(opt, choice, path, first)
-            opt._tick("collide_dp", t0)
+            choice = choose.choose(problem, store, segs, solved, timings=timings)
+            final = choose.final_paths(problem, store, choice)
+            path = final.path
+            rows = assemble.rows(problem, store, choice, final, (), timings.seconds)
+            timings.tick("collide_dp", t0)
             rounds += 1
             t0 = time.perf_counter()
-            found = find(model, opt, rows, path)
+            found = find(model, problem, rows, path)
             if len(found) == 0 or rnd == MAX_ROUNDS:
-                opt._tick("collide", t0)
+                timings.tick("collide", t0)
                 break
             n_moves += int(found.move.sum())
             full = rnd + 1 >= FULL_AFTER
             rnd += 1
-            c, k, p = mark(opt, model, found, full, seen)
+            c, k, p = mark(problem, store, model, found, full, seen)
             checked += c
             colliding += k
             pairs.update(p)
             pts = set(found.point.tolist())
             marked_points |= pts
-            edits = opt.store.mask_edits  # our own mask edits: only the segments they touch go stale
+            edits = store.mask_edits  # our own mask edits: only the segments they touch go stale
             # segments holding a marked point are solved again; the others keep their results
             for key in [key for key in solved if any(key[0] <= j < key[1] for j in pts)]:
                 del solved[key]
-            opt._tick("collide", t0)
+            timings.tick("collide", t0)
         if len(found) or outer == DROP_ROUNDS:
             break
         t0 = time.perf_counter()
-        _, _, failed, small = assemble.build_transitions(opt, rows, opt.poses, {}, drop_small=True)
-        opt._tick("collide", t0)
+        _, _, failed, small = assemble.build_transitions(problem, rows, {}, drop_small=True)
+        timings.tick("collide", t0)
         if not failed and not small:
             break
         soft -= set(failed) | set(small)
     if len(found):
-        _refuse(opt, model, found)
-    opt.warnings.extend(_warnings(opt, marked_points, n_moves))
+        _refuse(problem, found)
+    notes = _warnings(marked_points, n_moves)
     del colliding  # counted with repeats; the store holds the marks
     return Avoidance(
         enabled=True,
         rounds=rounds,
         checked=checked,
-        colliding=int(np.count_nonzero(opt.store.reason == Reason.COLLISION)),
+        colliding=int(np.count_nonzero(store.reason == Reason.COLLISION)),
         points=len(marked_points),
         moves=n_moves,
         pairs=dict(pairs),
         seconds=time.perf_counter() - t_start,
+        warnings=tuple(notes),
     )
 
 
-def recheck(opt: _Optimiser, rows: assemble.Rows, path: I64, solved: choose.Solved) -> bool:
+def recheck(
+    problem: Problem,
+    store: CandidateStore,
+    rows: assemble.Rows,
+    path: I64,
+    solved: choose.Solved,
+    timings: Timings,
+) -> bool:
     """The safe-motion stage's hook: its rounds may end with other segments than ``avoid`` solved
     (a reconfiguration whose moves collide is dropped), so each round's plan is checked as in
     ``avoid``; True when something collided and was marked (then the segments holding a marked
     point are dropped from ``solved`` and the caller solves again)."""
-    model = cache.model_for(opt.cell, opt.tp)
-    if model is None or len(opt.tp) == 0:
+    model = cache.model_for(problem.cell, problem.toolpath)
+    if model is None or len(problem.toolpath) == 0:
         return False
     t0 = time.perf_counter()
-    found = find(model, opt, rows, path)
+    found = find(model, problem, rows, path)
     if len(found):
-        mark(opt, model, found, seen={int(j): 1 for j in found.point[found.move]})
+        mark(problem, store, model, found, seen={int(j): 1 for j in found.point[found.move]})
         pts = set(found.point.tolist())
         for key in [key for key in solved if any(key[0] <= j < key[1] for j in pts)]:
             del solved[key]
-    opt._tick("collide", t0)
+    timings.tick("collide", t0)
     return bool(len(found))
 
 
-def find(model: CollisionModel, opt: _Optimiser, rows: assemble.Rows, path: I64) -> Found:
+def find(model: CollisionModel, problem: Problem, rows: assemble.Rows, path: I64) -> Found:
     """The colliding choices of a plan: its poses ``rows.q (N, 6)`` (grid indices ``path (N,)``),
     the departures at its reconfiguration points, and the moves between consecutive CL points of a
     segment (joint-linear; the moves through the clear height are the safe-motion stage's)."""
-    n = len(opt.tp)
+    n = len(problem.toolpath)
     dep = sorted(rows.departures)
     q_dep = np.array([rows.departures[j][1] for j in dep]).reshape(-1, 6)
     poses = check_joints(model, np.vstack([rows.q, q_dep]), exact_below=POSE_EXACT)
@@ -227,10 +237,11 @@ def find(model: CollisionModel, opt: _Optimiser, rows: assemble.Rows, path: I64)
         d = np.asarray(dep, dtype=np.int64)
         hit = c_dep <= need
         g = np.array([rows.departures[j][0] for j in dep])
-        gi = np.rint((g - opt.grid[0]) / (opt.grid[1] - opt.grid[0] if opt.M > 1 else 1.0)).astype(np.int64)
+        dg = problem.grid[1] - problem.grid[0] if problem.M > 1 else 1.0
+        gi = np.rint((g - problem.grid[0]) / dg).astype(np.int64)
         pts.append(d[hit])
-        gam.append(gi[hit] % opt.M)
-        br.append(kinematics.branch_index(opt.cell.robot, q_dep[hit]).astype(np.int64))
+        gam.append(gi[hit] % problem.M)
+        br.append(kinematics.branch_index(problem.cell.robot, q_dep[hit]).astype(np.int64))
         mv.append(np.zeros(int(hit.sum()), dtype=bool))
         prev.append(np.full(int(hit.sum()), -1, dtype=np.int64))
         q_from.append(np.full((int(hit.sum()), 6), np.nan))
@@ -246,7 +257,7 @@ def find(model: CollisionModel, opt: _Optimiser, rows: assemble.Rows, path: I64)
             at = np.flatnonzero(j - 1 == jd)
             q0[at] = q_dep[i]
             c0[at] = c_dep[i]
-            g0[at] = gi[i] % opt.M
+            g0[at] = gi[i] % problem.M
         q1, c1 = rows.q[j], c_pose[j]
         both = (c0 > need) & (c1 > need)
         j, q0, q1, c0, c1, g0 = j[both], q0[both], q1[both], c0[both], c1[both], g0[both]
@@ -254,7 +265,7 @@ def find(model: CollisionModel, opt: _Optimiser, rows: assemble.Rows, path: I64)
         unsure = 0.5 * (c0 + c1 - D) <= 0  # clear all along otherwise (docs/collision.md, Moves)
         if unsure.any():
             g1 = path[j[unsure]]
-            sc = _lin_sweep(opt, model, j[unsure], g0[unsure], g1, q0[unsure])
+            sc = _lin_sweep(problem, model, j[unsure], g0[unsure], g1, q0[unsure])
             bad_mv = sc <= 0
             hit = j[unsure][bad_mv]
             pts.append(hit)
@@ -274,17 +285,17 @@ def find(model: CollisionModel, opt: _Optimiser, rows: assemble.Rows, path: I64)
     )
 
 
-def _lin_sweep(opt: _Optimiser, model: CollisionModel, j: I64, g0: I64, g1: I64, q0: F64) -> F64:
+def _lin_sweep(problem: Problem, model: CollisionModel, j: I64, g0: I64, g1: I64, q0: F64) -> F64:
     """``(K,)`` lower bounds of the clearance along the linear moves from CL point ``j − 1`` at γ grid
     index ``g0`` (axis values ``q0 (K, 6)``) to ``j`` at ``g1``, as the controller moves them: the
     tool frame sampled (``motion.sample``, ≤ 1 mm, ≤ 0.5°), followed through the inverse kinematics
     on the start's branch, the arm joint-linear between samples (``sweep.check_paths``). A move
     that leaves its branch's reach gets −inf (the motion checker reports it)."""
-    Ta, _ = opt._poses(opt.grid[g0], points=j - 1)
-    Tb, _ = opt._poses(opt.grid[g1], points=j)
+    Ta, _ = problem.poses_at(problem.grid[g0], points=j - 1)
+    Tb, _ = problem.poses_at(problem.grid[g1], points=j)
     smp = S.fractions(np.minimum(S.lin_pieces(Ta, Tb), S.MAX_SAMPLES))
-    T = S.lin_poses(Ta, Tb, smp) @ np.linalg.inv(opt.cell.flange_T_tcp)
-    robot = opt.cell.robot
+    T = S.lin_poses(Ta, Tb, smp) @ problem.tcp_T_flange
+    robot = problem.cell.robot
     branch = kinematics.branch_index(robot, q0)
     q = np.asarray(kinematics.ik(robot, T)[np.arange(smp.s.size), branch[smp.move]])  # (S, 6)
     d = np.empty_like(q)
@@ -318,20 +329,21 @@ def _sweep(model: CollisionModel, q0: F64, q1: F64, step: float = STEP) -> F64:
 
 
 def mark(
-    opt: _Optimiser,
+    problem: Problem,
+    store: CandidateStore,
     model: CollisionModel,
     found: Found,
     full: bool = False,
     seen: dict[int, int] | None = None,
 ) -> tuple[int, int, Counter[tuple[str, str]]]:
     """Check around every colliding choice of ``found`` and mark what collides ``Reason.COLLISION``
-    in ``opt.store``: on the choice's branch and its wrist twin, γ outwards from the choice
+    in ``store``: on the choice's branch and its wrist twin, γ outwards from the choice
     (``WINDOW`` values a step, further on a side while its edge collides); ``full``: every γ and
     branch of those points. A move that collides between clear poses marks the pose it arrives at.
     -> ``(candidates checked, candidates marked, marked per (robot part, object))``."""
-    M = opt.M
+    M = problem.M
     times: dict[int, int] = {} if seen is None else seen
-    st = opt.store
+    st = store
     checked = colliding = 0
     pairs: Counter[tuple[str, str]] = Counter()
     # a collision along a move between clear poses: both its poses are forbidden, on the branch and
@@ -365,7 +377,8 @@ def mark(
     branches = np.zeros((8, pts.size), dtype=bool)
     if full:
         branches[:] = True
-        hit, c = _check_rows(opt, model, pts, np.broadcast_to(np.arange(M), (pts.size, M)), branches, pairs)
+        every = np.broadcast_to(np.arange(M), (pts.size, M))
+        hit, c = _check_rows(problem, store, model, pts, every, branches, pairs)
         return checked + c, colliding + int(hit.sum()), pairs
     idx = np.arange(pts.size)
     branches[br, idx] = True
@@ -377,7 +390,7 @@ def mark(
     rel = np.broadcast_to(np.arange(-WINDOW, WINDOW + 1), (pts.size, span))  # offsets from the choice
     while rows.size:
         cols = (gam[rows, None] + rel) % M
-        hit, c = _check_rows(opt, model, pts[rows], cols, branches[:, rows], pairs)
+        hit, c = _check_rows(problem, store, model, pts[rows], cols, branches[:, rows], pairs)
         checked += c
         colliding += int(hit.sum())
         # a side whose outermost γ collides goes on further, until the whole circle is covered
@@ -395,7 +408,8 @@ def mark(
 
 
 def _check_rows(
-    opt: _Optimiser,
+    problem: Problem,
+    store: CandidateStore,
     model: CollisionModel,
     pts: I64,
     cols: I64,
@@ -408,16 +422,16 @@ def _check_rows(
     P, W = cols.shape
     hit = np.zeros((8, P, W), dtype=bool)
     checked = 0
-    tcp_T_flange = np.asarray(np.linalg.inv(opt.cell.flange_T_tcp), dtype=float)
-    st = opt.store
+    tcp_T_flange = problem.tcp_T_flange
+    st = store
     names_p, names_o = model.part_names, model.env.names
     for lo in range(0, P, POINT_CHUNK):
         hi = min(P, lo + POINT_CHUNK)
         p = pts[lo:hi]
         cc = cols[lo:hi]
-        coeffs = kernel.linear_pose_coeffs(opt.path.R0[p], opt.path.p[p], tcp_T_flange)  # (p, 12, 3)
-        cs = opt.cos_sin[:, cc]  # (3, p, W)
-        q, _ = kernel.ik_block(opt.kp, np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, cs)))
+        coeffs = kernel.linear_pose_coeffs(problem.R0[p], problem.p[p], tcp_T_flange)  # (p, 12, 3)
+        cs = problem.cos_sin[:, cc]  # (3, p, W)
+        q, _ = kernel.ik_block(problem.kp, np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, cs)))
         reason = st.reason[:, p[:, None], cc]  # (8, p, W)
         check = (reason == Reason.FEASIBLE) & branches[:, lo:hi, None]
         checked += int(check.sum())
@@ -432,7 +446,7 @@ def _check_rows(
                                         strict=True)).items():
             pairs[(_name(names_p, pp), _name(names_o, oo))] += num
         for ii in np.unique(i).tolist():
-            r = np.zeros((8, opt.M), dtype=np.uint8)
+            r = np.zeros((8, problem.M), dtype=np.uint8)
             sel = col[:, ii]  # (8, W)
             bb, ww = np.nonzero(sel)
             r[bb, cc[ii, ww]] = Reason.COLLISION
@@ -444,26 +458,7 @@ def _name(names: tuple[str, ...], k: int) -> str:
     return names[k] if 0 <= k < len(names) else "?"
 
 
-def describe(opt: _Optimiser, j: int, branches: list[int]) -> str:
-    """Which robot part touches which object at point ``j`` on ``branches`` (for ``UnreachableError``):
-    ``"spindle body against `fixture`"`` (the most frequent pair among its colliding candidates)."""
-    model = cache.model_for(opt.cell, opt.tp)
-    if model is None:
-        return Reason.COLLISION.label
-    sel = np.zeros((8, 1), dtype=bool)
-    sel[branches] = True
-    want = (opt.store.reason[:, j] == Reason.COLLISION)[:, None, :]  # (8, 1, M)
-    q, _ = opt._ik(j, j + 1)
-    res = check_block(model, q, want & sel[:, :, None])
-    col = res.collides & want
-    if not col.any():
-        return "collision"
-    cnt = Counter(zip(res.part[col].tolist(), res.obstacle[col].tolist(), strict=True))
-    (pp, oo), _ = cnt.most_common(1)[0]
-    return f"{_name(model.part_names, pp)} against `{_name(model.env.names, oo)}`"
-
-
-def _refuse(opt: _Optimiser, model: CollisionModel, found: Found) -> None:
+def _refuse(problem: Problem, found: Found) -> None:
     """The plan still collides after ``MAX_ROUNDS``: name the points."""
     points: list[InfeasiblePoint] = []
     for k in range(min(len(found), 20)):
@@ -472,14 +467,14 @@ def _refuse(opt: _Optimiser, model: CollisionModel, found: Found) -> None:
         points.append(
             InfeasiblePoint(
                 j,
-                int(opt.tp.line[j]),
+                int(problem.toolpath.line[j]),
                 f"collision: {what} still collides after {MAX_ROUNDS} rounds of avoidance",
             )
         )
-    raise UnreachableError(points, len(np.unique(found.point)), file=opt.tp.source)
+    raise UnreachableError(points, len(np.unique(found.point)), file=problem.toolpath.source)
 
 
-def _warnings(opt: _Optimiser, points: set[int], moves: int) -> list[str]:
+def _warnings(points: set[int], moves: int) -> list[str]:
     if not points:
         return []
     return [
@@ -540,4 +535,6 @@ def with_summary(plan: Plan, avoidance: Avoidance) -> Plan:
     info = summary(plan, avoidance)
     seconds = dict(plan.stage_seconds)
     seconds["collide"] = seconds.get("collide", 0.0) + time.perf_counter() - t0
-    return dataclasses.replace(plan, collision=info, stage_seconds=seconds)
+    return dataclasses.replace(
+        plan, collision=info, stage_seconds=seconds, warnings=tuple(plan.warnings) + avoidance.warnings
+    )
