@@ -7,12 +7,14 @@ optimisation, and almost all of them are far from where the plan goes. So the ch
 
 1. the dynamic programme runs on the candidates as they are (``choose``), and gives a plan;
 2. its poses (and the departures at reconfiguration points) are checked, and the moves between
-   consecutive CL points along their joint-linear sweep (``postproc.collision.sweep``);
+   consecutive CL points along their sweep as the controller runs them (``_lin_sweep``: the LIN
+   sampled, followed through the IK on its branch, ``postproc.collision.sweep.check_paths``);
 3. around every colliding pose the γ values of its branch and its wrist twin are checked outwards
    on both sides (``WINDOW`` values at a time, further while the edge still collides), so the
    whole colliding interval is marked at once; those candidates get ``Reason.COLLISION`` in the
    store (the DP never picks them again, the γ map shows them, ``UnreachableError`` names them);
-   a move that collides between two clear poses marks the pose it arrives at;
+   a move that collides between two clear poses marks both its poses, in a wider band of γ each
+   time the same move is found again;
 4. the affected segments are solved again, until the plan is clear. After ``FULL_AFTER`` rounds
    the colliding points are checked at every γ and branch; a plan still colliding after
    ``MAX_ROUNDS`` is refused (``UnreachableError``, naming the points and the objects).
@@ -61,16 +63,14 @@ MAX_ROUNDS = 12
 DROP_ROUNDS = 2  # as ``safe.SMALL_ROUNDS``: the safe-motion stage's rounds that drop small turns
 POINT_CHUNK = 256  # CL points per block query (bounds the joint values held at once)
 #: clearances of the plan's poses are resolved up to this (m), so that most moves between clear
-#: poses are proven clear by their ends alone (``_moves``)
+#: poses are proven clear by their ends alone (``find``)
 POSE_EXACT = 0.02
-#: the sweep step (m) of the moves between CL points, and the clearance every pose of the plan
-#: keeps beyond the obstacles' margins: a move between two poses is proven clear by samples whose
-#: clearance exceeds half the step (docs/collision.md, Moves), which a plan hugging the obstacles at
-#: zero clearance could never give; 1 mm keeps the room small (at 3 mm the shipped fixture cell
-#: has no plan)
+#: the sweep step (m) of the moves between CL points: a move is proven clear by samples whose
+#: clearance exceeds half the step (docs/collision.md, Moves)
 STEP = 0.001
 #: the clearance every pose of the plan keeps beyond the margins (m): room for the sweeps' samples
-#: between two poses, whose bounds vary with their place on the distance field's grid
+#: between two poses, whose bounds vary with their place on the distance field's grid (a plan
+#: hugging an object at zero clearance could never be proven clear between its points)
 ROOM = 0.004
 
 
