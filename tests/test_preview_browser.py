@@ -6,6 +6,7 @@ Skipped, with the reason, where Chromium or Playwright is not installed; `.ci/ru
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import re
 from pathlib import Path
@@ -196,7 +197,10 @@ def test_clearance_text_names_the_nearest_part_and_obstacle(browser_page, tmp_pa
     from postproc.report.preview_data import preview_data
 
     cell = load_cell(ROOT / "samples" / "cells" / "kr500_fixture.toml")
-    plan = optimise(read_toolpath(SAMPLE), cell)
+    # planned without the collision check (the 3+2 sample does not fit this cell at every point),
+    # shown with it
+    off = dataclasses.replace(cell, collision=dataclasses.replace(cell.collision, enabled=False))
+    plan = dataclasses.replace(optimise(read_toolpath(SAMPLE), off), cell=cell)
     path = tmp_path / "fixture.html"
     write_preview(plan, path, source_text=SAMPLE.read_text())
     data = preview_data(plan, clearance=clearance_function(plan))
