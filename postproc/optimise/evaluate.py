@@ -216,6 +216,16 @@ class WindowedStore(CandidateStore):
         wlo, w = self.window(lo, hi)
         return w.reason[:, lo - wlo : hi - wlo]
 
+    def reasons_at(self, points: NDArray[np.int64]) -> NDArray[np.uint8]:
+        if not len(points):
+            return np.zeros((8, 0, self.M), dtype=np.uint8)
+        return np.stack([self.reasons(j, j + 1)[:, 0] for j in points.tolist()], axis=1)
+
+    def count(self, code: int) -> int:
+        step = self._problem.block
+        ranges = [(lo, min(self.n, lo + step)) for lo in range(0, self.n, step)]
+        return sum(int(np.count_nonzero(self.reasons(lo, hi) == code)) for lo, hi in ranges)
+
     def feasible(self, b: int, lo: int, hi: int) -> NDArray[np.bool_]:
         wlo, w = self.window(lo, hi)
         return w.feasible(b, lo - wlo, hi - wlo)

@@ -9,6 +9,8 @@ from typing import NoReturn
 import numpy as np
 from numpy.typing import NDArray
 
+from postproc.collision import cache
+from postproc.collision.block import describe_pairs
 from postproc.errors import InfeasiblePoint, UnreachableError
 from postproc.optimise import dp, kernel
 from postproc.optimise.maps import gamma_map
@@ -168,14 +170,16 @@ def reason_text(problem: Problem, store: CandidateStore, j: int, branches: list[
     parts = []
     unit = "γ" if len(branches) == 1 else "(γ, branch)"
     for code, num in cnt.most_common():
-        text = code_text(problem, code, j, branches)
+        text = code_text(problem, code, j, branches, store)
         parts.append(text if num == codes.size else f"{text} at {num} of {codes.size} {unit}")
     if len(cnt) == 1:
         return f"{parts[0]} for every γ" + ("" if len(branches) == 1 else " and branch")
     return "no feasible γ: " + ", ".join(parts)
 
 
-def code_text(problem: Problem, code: int, j: int, branches: list[int]) -> str:
+def code_text(
+    problem: Problem, code: int, j: int, branches: list[int], store: CandidateStore | None = None
+) -> str:
     """The text of reason ``code`` at CL point j (for a joint limit: which joint, mostly)."""
     c = problem.cell.constraints
     names = problem.cell.robot.joint_names
@@ -195,4 +199,10 @@ def code_text(problem: Problem, code: int, j: int, branches: list[int]) -> str:
         return f"arm stretched within {np.rad2deg(c.elbow_min):.1f}° (elbow singularity)"
     if code == Reason.UNREACHABLE:
         return "out of reach"
+    if code == Reason.COLLISION and store is not None:
+        model = cache.model_for(problem.cell, problem.toolpath)
+        if model is not None:
+            mask = np.zeros((8, 1, problem.M), dtype=bool)
+            mask[branches, 0] = store.reason[branches, j] == Reason.COLLISION
+            return describe_pairs(model, problem.ik(j, j + 1)[0], mask)
     return Reason(code).label

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from postproc.motion import check as motion_check
 from postproc.motion import cycle
-from postproc.optimise import assemble, choose, transitions
+from postproc.optimise import assemble, choose, collide, transitions
 from postproc.optimise.baselines import baselines
 from postproc.optimise.maps import gamma_map
 from postproc.optimise.plan import Plan, Transition
@@ -91,6 +91,12 @@ def plan_motion(
         warnings.extend(final.warnings)
         timings.tick("dp", t0)
         rows = assemble.rows(problem, store, choice, final, tuple(warnings), timings.seconds)
+        for _ in range(collide.MAX_ROUNDS):  # other segments than collide.avoid solved may collide
+            if not collide.recheck(problem, store, rows, final.path, solved, timings):
+                break
+            choice = choose.choose(problem, store, segs, solved, warnings=tuple(warnings), timings=timings)
+            final = choose.final_paths(problem, store, choice)
+            rows = assemble.rows(problem, store, choice, final, tuple(warnings), timings.seconds)
         base: Plan | None = None  # this round's plan; only its moves change in the loop below
         changed: set[int] | None = None  # transitions (by position) to check again; None: all
         rebuild = False

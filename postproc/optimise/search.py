@@ -42,7 +42,7 @@ import os
 from collections.abc import Callable
 
 from postproc.cl.toolpath import ToolPath
-from postproc.optimise import assemble, evaluate, safe
+from postproc.optimise import assemble, collide, evaluate, safe
 from postproc.optimise.choose import PENALTY as PENALTY  # re-exported
 from postproc.optimise.plan import Plan
 from postproc.optimise.problem import Timings, build_problem
@@ -102,5 +102,7 @@ def optimise(
         return assemble.empty_plan(problem, timings)
     store = evaluate.evaluate(problem, timings, progress)
     evaluate.forbid_unsafe_retracts(problem, store, timings)
+    avoided = collide.avoid(problem, store, timings)  # the lazy collision rounds (none without obstacles)
     motion = safe.plan_motion(problem, store, timings=timings, progress=progress)
-    return safe.finish(problem, store, motion, timings=timings, progress=progress)
+    plan = safe.finish(problem, store, motion, timings=timings, progress=progress)
+    return collide.with_summary(plan, avoided)

@@ -181,6 +181,14 @@ class CandidateStore:
         """``(8, L, M)`` reason codes of points lo..hi (a view where the store keeps them whole)."""
         return self.reason[:, lo:hi]
 
+    def reasons_at(self, points: NDArray[np.int64]) -> NDArray[np.uint8]:
+        """``(8, P, M)`` reason codes of the CL points ``points (P,)`` (a copy)."""
+        return self.reason[:, points]
+
+    def count(self, code: int) -> int:
+        """How many candidates (point, γ, branch) have reason ``code``."""
+        return int(np.count_nonzero(self.reason == code))
+
     def feasible(self, b: int, lo: int, hi: int) -> NDArray[np.bool_]:
         return self.reason[b, lo:hi] == Reason.FEASIBLE
 
