@@ -167,12 +167,6 @@ def test_a_placement_whose_move_home_enters_the_keep_out_is_infeasible(toolpath,
         optimise(toolpath, dataclasses.replace(cell, base_T_wobj=e.T))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 12 integration: the full run now sweeps the moves from and to home against the "
-    "collision model (lower arm, A2 gearbox against `wall`); the placement's coarse search does not "
-    "yet, so both placements it passes are refused",
-)
 def test_base_frame_obstacles_constrain_the_placement(toolpath, cell) -> None:  # type: ignore[no-untyped-def]
     # a block in the base frame over the right half of the table (y < -0.1 m), 1.2 m high
     wall = Obstacle(
@@ -189,11 +183,18 @@ def test_base_frame_obstacles_constrain_the_placement(toolpath, cell) -> None:  
     assert setup.collision is not None and setup.collision.base is not None
     inside = evaluate.evaluate(setup, [np.r_[1.6, -0.8, 0.3, 0, 0, 0]], "t")[0]
     assert not inside.feasible and inside.collisions > 0 and "wall" in next(iter(inside.hits))
-    res = place(toolpath, walled, settings=FAST)
-    # the coarse plan at the chosen placement touches nothing; the part sits beside the block
+    # the moves from and to home sweep the lower arm and the A2 gearbox past the wall's edge (home
+    # is 2 mm clear of it): few placements keep them clear, so twice FAST's coarse evaluations
+    res = place(toolpath, walled, settings=dataclasses.replace(FAST, evaluations=48))
+    # the coarse plan at the chosen placement touches nothing, nor do its moves from and to home
+    # (the full run that chose it sweeps them); the part sits beside the block
     assert res.chosen.candidate.collisions == 0 and res.chosen.candidate.feasible
     T = res.chosen.placement.pose()
     assert (setup.frames.p @ T[:3, :3].T + T[:3, 3])[:, 1].min() > -0.1  # every CL point
+    # placements whose plans touch nothing but whose moves from or to home sweep through the wall
+    # were refused in the coarse search already, and say so
+    swept = [e for s in res.stages for e in s.evaluations if "home collides" in e.why]
+    assert swept and all("wall" in e.why for e in swept)
 
 
 def test_the_parts_own_obstacles_move_with_it(toolpath, cell) -> None:  # type: ignore[no-untyped-def]

@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from postproc.cl.toolpath import ToolPath
+from postproc.collision import sweep
 from postproc.collision.model import CollisionModel, cutter_from_toolpath, prepare
 from postproc.collision.query import capsule_clearance, capsule_ends
 from postproc.collision.setup import CollisionSetup, Obstacle
@@ -33,6 +34,9 @@ from postproc.errors import PostprocWarning
 from postproc.robot.model import Cell
 
 F64 = NDArray[np.float64]
+#: m, the first sweep step of the moves from and to home (``sweep_joint_moves``): coarse enough to be
+#: cheap, fine enough that most moves are decided by it
+FIRST_STEP = 0.05
 
 
 @dataclass(frozen=True)
@@ -142,6 +146,21 @@ def prepare_collision(cell: Cell, toolpath: ToolPath) -> PlacedCollision | None:
 def check(pc: PlacedCollision, q: F64, base_T_wobj: F64) -> Hits:
     """``q (n, 6)`` controller values (NaN rows: not checked) at placement ``base_T_wobj`` ->
     ``Hits (n,)``: does any capsule of the robot or the tool collide with any obstacle."""
+    best, obstacle, part = _clearance(pc, pc.models, q, base_T_wobj, 0.0)
+    return Hits(np.asarray(best <= 0), obstacle, part)
+
+
+def _clearance(
+    pc: PlacedCollision,
+    models: list[tuple[str, CollisionModel]],
+    q: F64,
+    base_T_wobj: F64,
+    exact_below: float,
+) -> tuple[F64, NDArray[np.int16], NDArray[np.int16]]:
+    """``q (n, 6)`` (NaN rows: not checked) -> per pose ``(n,)`` a lower bound of the smallest
+    clearance over ``models`` at ``base_T_wobj`` (+inf: none near; resolved below ``exact_below``
+    m, ``capsule_clearance``), the obstacle (into ``pc.names``) and the capsule (into ``pc.parts``)
+    that give it (−1: none)."""
     q = np.atleast_2d(np.asarray(q, dtype=float))
     n = q.shape[0]
     best = np.full(n, np.inf)
@@ -149,10 +168,9 @@ def check(pc: PlacedCollision, q: F64, base_T_wobj: F64) -> Hits:
     part = np.full(n, -1, np.int16)
     ok = np.flatnonzero(np.isfinite(q).all(axis=1))
     if ok.size == 0:
-        return Hits(np.zeros(n, dtype=bool), obstacle, part)
+        return best, obstacle, part
     wobj_T_base = np.linalg.inv(base_T_wobj)
-    offset = 0
-    for frame, model in pc.models:
+    for frame, model in models:
         for caps in model.groups.values():
             K = len(caps)
             if K == 0:
@@ -167,7 +185,7 @@ def check(pc: PlacedCollision, q: F64, base_T_wobj: F64) -> Hits:
                 B.reshape(-1, 3),
                 np.tile(caps.radius, ok.size),
                 np.tile(caps.part_ok, ok.size),
-                exact_below=0.0,
+                exact_below=exact_below,
             )
             c, o = c.reshape(ok.size, K), o.reshape(ok.size, K)
             k = np.argmin(c, axis=1)
@@ -178,8 +196,61 @@ def check(pc: PlacedCollision, q: F64, base_T_wobj: F64) -> Hits:
             best[sel] = cmin[better]
             obstacle[sel] = np.where(o[rows, k][better] >= 0, _ours(pc, frame, model, o[rows, k][better]), -1)
             part[sel] = caps.index[k][better]
-        offset += len(model.env)
-    return Hits(np.asarray(best <= 0), obstacle, part)
+    return best, obstacle, part
+
+
+def sweep_joint_moves(pc: PlacedCollision, qa: F64, qb: F64, base_T_wobj: F64) -> tuple[F64, Hits]:
+    """The joint-linear moves ``qa → qb (N, 6)`` rad at placement ``base_T_wobj`` -> per move
+    ``(N,)`` a lower bound of the smallest clearance along it from every obstacle (≤ 0: it may
+    touch) and its ``Hits`` (the pair at the worst sample), swept as the motion checker sweeps them
+    (``collision.sweep``) but with the obstacles' smallest margin as the step
+    (``sweep.default_step``), not 1 mm: a bound that is positive here is positive there too; a move
+    may be refused here that passes by less than half that margin there.
+
+    Each model is swept at ``FIRST_STEP`` first, which decides most moves: a positive bound is
+    clear, a sample at or below 0 touches; only the rest are swept again at the fine step."""
+    a = np.atleast_2d(np.asarray(qa, dtype=float))
+    b = np.atleast_2d(np.asarray(qb, dtype=float))
+    n = a.shape[0]
+    best = np.full(n, np.inf)
+    obstacle = np.full(n, -1, np.int16)
+    part = np.full(n, -1, np.int16)
+    for frame, model in pc.models:
+        fine = sweep.default_step(model)
+        first = max(FIRST_STEP, fine)
+        c, o, p = _swept(pc, frame, model, a, b, base_T_wobj, first)
+        open_ = np.flatnonzero((c <= 0) & (c + 0.5 * first > 0))  # neither clear nor touching
+        if open_.size and first > fine:
+            c2, o2, p2 = _swept(pc, frame, model, a[open_], b[open_], base_T_wobj, fine)
+            c[open_], o[open_], p[open_] = c2, o2, p2
+        better = c < best
+        best[better], obstacle[better], part[better] = c[better], o[better], p[better]
+    return best, Hits(np.asarray(best <= 0), obstacle, part)
+
+
+def _swept(
+    pc: PlacedCollision, frame: str, model: CollisionModel, a: F64, b: F64, base_T_wobj: F64, step: float
+) -> tuple[F64, NDArray[np.int16], NDArray[np.int16]]:
+    """One model's sweep of the moves ``a → b (N, 6)`` at ``step`` m -> per move the clearance
+    bound, the obstacle (into ``pc.names``) and the capsule (into ``pc.parts``) at the worst
+    sample. The base-frame model by ``sweep.check_joint_moves`` itself; the part-frame one, whose
+    capsules move by ``T⁻¹`` (module docstring), on the same joint-linear samples
+    (``sweep.joint_move_samples``), each sample's clearance less half the step."""
+    if frame == "base":
+        sw = sweep.check_joint_moves(model, a, b, step)
+        o = np.where(sw.obstacle >= 0, _ours(pc, frame, model, np.maximum(sw.obstacle, 0)), -1)
+        return sw.clearance.copy(), o.astype(np.int16), sw.part.copy()
+    n = a.shape[0]
+    cnt = sweep.joint_move_samples(model, a, b, step)
+    owner = np.repeat(np.arange(n), cnt)
+    start = np.cumsum(cnt) - cnt
+    t = (np.arange(int(cnt.sum())) - start[owner]) / (cnt[owner] - 1)
+    q = a[owner] + t[:, None] * (b - a)[owner]
+    cs, os_, ps = _clearance(pc, [(frame, model)], q, base_T_wobj, step)
+    at = np.array(  # the worst sample of each move (N is 2 here)
+        [start[i] + int(np.argmin(cs[start[i] : start[i] + cnt[i]])) for i in range(n)], dtype=np.int64
+    )
+    return cs[at] - 0.5 * step, os_[at], ps[at]
 
 
 def _ours(

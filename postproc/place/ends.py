@@ -27,7 +27,7 @@ from postproc.cl.toolpath import ToolPath
 from postproc.motion import keepout as K
 from postproc.motion import sample as S
 from postproc.motion.check import body_clearance, reach_bound_of
-from postproc.place import coarse
+from postproc.place import coarse, collide
 from postproc.robot import kinematics
 from postproc.robot.model import Cell
 
@@ -99,6 +99,15 @@ def _clear_axes(cell: Cell, ends: Ends, T: F64, k: int, q: F64) -> F64:
     return qc
 
 
+def moves(cell: Cell, ends: Ends, T: F64, q_first: F64, q_last: F64) -> tuple[F64, F64]:
+    """The two joint moves at the placement ``T`` with the coarse plan's poses ``q_first, q_last
+    (6,)`` rad at the path's ends -> their starts and their ends ``(2, 6)`` rad: home → the first
+    cut's clear point, the last cut's clear point → home."""
+    qa = np.stack([ends.home, _clear_axes(cell, ends, T, 1, q_last)])  # (2, 6) starts
+    qb = np.stack([_clear_axes(cell, ends, T, 0, q_first), ends.home])  # (2, 6) ends
+    return qa, qb
+
+
 def clearance(cell: Cell, ends: Ends, T: F64, q_first: F64, q_last: F64) -> float:
     """m: a lower bound of the smallest clearance from the keep-out volume of the tool's body
     along the joint moves home → first cut and last cut → home at the placement ``T``
@@ -106,11 +115,22 @@ def clearance(cell: Cell, ends: Ends, T: F64, q_first: F64, q_last: F64) -> floa
     (negative: the deepest entry; the motion checker refuses a program below 0). No checked point
     moves more than ``SPACING`` between two samples, so the sampled minimum less half of it bounds
     the swept one from below."""
-    qa = np.stack([ends.home, _clear_axes(cell, ends, T, 1, q_last)])  # (2, 6) starts
-    qb = np.stack([_clear_axes(cell, ends, T, 0, q_first), ends.home])  # (2, 6) ends
+    qa, qb = moves(cell, ends, T, q_first, q_last)
     pieces = np.minimum(S.ptp_pieces(qa, qb, ends.reach, SPACING), S.MAX_SAMPLES)
     smp = S.fractions(pieces)
     q = S.ptp_axes(qa, qb, smp)  # (samples, 6)
     wTb = np.asarray(np.linalg.inv(T), dtype=float)  # wobj_T_base
     clr, _ = body_clearance(cell.robot, ends.keepout, q, ends.body, ends.radii, wTb)
     return float(np.min(clr)) - 0.5 * SPACING
+
+
+def collisions(
+    pc: collide.PlacedCollision, cell: Cell, ends: Ends, T: F64, q_first: F64, q_last: F64
+) -> tuple[float, dict[str, int]]:
+    """The same two joint moves swept against the cell's obstacles at ``T``
+    (``collide.sweep_joint_moves``, as the motion checker's collision sweep does) -> (m, a lower
+    bound of the smallest clearance along them, ≤ 0: they may touch; ``{"lower arm / wall": moves}``
+    the pairs where they touch, ``{}`` when clear)."""
+    qa, qb = moves(cell, ends, T, q_first, q_last)
+    c, hits = collide.sweep_joint_moves(pc, qa, qb, T)
+    return float(np.min(c)), hits.counts(pc)

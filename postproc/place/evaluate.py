@@ -15,13 +15,15 @@ then scores placements (vectors of ``space.VARIABLES``), in order:
    times;
 4. with a home position in the cell: the joint moves from home to the first cut and from the last
    cut home, on the coarse plan's poses there, must keep the tool out of the path's keep-out
-   volume (``ends``), or the motion checker would refuse the program.
+   volume (``ends.clearance``) and, with obstacles, clear of every one of them
+   (``ends.collisions``, swept as the motion checker sweeps them), or the motion checker would
+   refuse the program.
 
 The score is one number to minimise, ``loss``: −objective for a feasible placement (``maxmin``:
 κ_min + ``TIE`` · κ_mean; ``sum``: the weighted κ mean), and above ``INFEASIBLE`` for an
 infeasible one, growing with how far it is from feasible (beyond reach, inside the keep-out,
 share of points without a usable pose, share of colliding poses, how deep the moves from and to
-home enter the keep-out), so that the local search is led
+home enter the keep-out or an obstacle), so that the local search is led
 towards feasibility where no candidate is feasible yet.
 """
 
@@ -76,7 +78,8 @@ class Evaluation:
     it; ``beyond_mm`` how far the farthest subsample point is beyond reach (≤ 0: within),
     ``keepout_mm`` how deep the path or the part reaches into the keep-out (0: clear),
     ``bad_points`` subsample points without a usable pose, ``reasons`` their reasons,
-    ``collisions`` colliding poses left and ``hits`` which parts and obstacles, ``joints`` the
+    ``collisions`` colliding poses left and ``hits`` which parts and obstacles (where the plan's
+    poses are clear: which ones a move from or to home touches, per move), ``joints`` the
     joints that bind (candidates beyond each joint's limit), ``ends_mm`` how deep the joint moves
     from and to home enter the keep-out volume (0: clear)."""
 
@@ -115,6 +118,8 @@ class Evaluation:
             return f"{self.collisions} poses collide ({first})"
         if self.ends_mm > 0:
             return f"the joint move from or to home enters the keep-out by {self.ends_mm:.0f} mm"
+        if self.hits:
+            return f"the joint move from or to home collides ({next(iter(self.hits))})"
         return "infeasible"
 
 
@@ -250,15 +255,23 @@ def _collision_rounds(
     return choice, int(np.count_nonzero(hits.collides)), hits.counts(pc)
 
 
-def _ends_entry(setup: Setup, T: F64, cand: coarse.Candidates, choice: coarse.Choice) -> float:
-    """m: how deep the joint moves from and to home enter the keep-out at ``T`` on the poses of
-    ``choice`` at the path's ends (0: clear, or no home in the cell)."""
+def _ends_entry(
+    setup: Setup, T: F64, cand: coarse.Candidates, choice: coarse.Choice
+) -> tuple[float, float, dict[str, int]]:
+    """The joint moves from and to home at ``T`` on the poses of ``choice`` at the path's ends ->
+    (m how deep they enter the keep-out, 0: clear; m how deep they may touch an obstacle, 0: clear;
+    which parts touch which obstacles). All 0 and ``{}`` without a home in the cell; the obstacles
+    are swept only where the keep-out is clear."""
     if setup.ends is None:
-        return 0.0
+        return 0.0, 0.0, {}
     q = coarse.joints_along(cand, choice)  # (S, 6)
     if not (np.all(np.isfinite(q[0])) and np.all(np.isfinite(q[-1]))):
-        return 0.0
-    return max(0.0, -ends.clearance(setup.cell, setup.ends, T, q[0], q[-1]))
+        return 0.0, 0.0, {}
+    entry = max(0.0, -ends.clearance(setup.cell, setup.ends, T, q[0], q[-1]))
+    if entry > 0 or setup.collision is None:
+        return entry, 0.0, {}
+    c, hits = ends.collisions(setup.collision, setup.cell, setup.ends, T, q[0], q[-1])
+    return 0.0, (max(0.0, -c) if c <= 0 else 0.0), (hits if c <= 0 else {})
 
 
 def evaluate(
@@ -306,7 +319,29 @@ def evaluate(
         for i, cand, masks, first in zip(part, cands, all_masks, choices, strict=True):
             choice, n_col, hits = _collision_rounds(setup, Ts[i], cand, masks, first)
             beyond = float(np.max(reach.beyond_reach(robot, ft, cand.p))) * 1e3
-            entry = _ends_entry(setup, Ts[i], cand, choice) if choice.feasible and n_col == 0 else 0.0
+            entry, touch, end_hits = (
+                _ends_entry(setup, Ts[i], cand, choice) if choice.feasible and n_col == 0 else (0.0, 0.0, {})
+            )
+            if end_hits:  # a move from or to home may touch an obstacle: the full run would refuse it
+                out[i] = Evaluation(
+                    np.asarray(vs[i], float),
+                    Ts[i],
+                    stage,
+                    False,
+                    INFEASIBLE + min(touch, 1.0),
+                    nan,
+                    nan,
+                    nan,
+                    "",
+                    beyond,
+                    0.0,
+                    0,
+                    {},
+                    0,
+                    end_hits,
+                    {},
+                )
+                continue
             if entry > 0:
                 out[i] = Evaluation(
                     np.asarray(vs[i], float),
