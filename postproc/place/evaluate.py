@@ -30,7 +30,7 @@ towards feasibility where no candidate is feasible yet.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -88,17 +88,17 @@ class Evaluation:
     stage: str
     feasible: bool
     loss: float
-    kappa_min: float
-    kappa_mean: float
-    margin_deg: float
-    margin_joint: str
-    beyond_mm: float
-    keepout_mm: float
-    bad_points: int
-    reasons: dict[str, int]
-    collisions: int
-    hits: dict[str, int]
-    joints: dict[str, int]
+    kappa_min: float = float("nan")
+    kappa_mean: float = float("nan")
+    margin_deg: float = float("nan")
+    margin_joint: str = ""
+    beyond_mm: float = 0.0
+    keepout_mm: float = 0.0
+    bad_points: int = 0
+    reasons: dict[str, int] = field(default_factory=dict)
+    collisions: int = 0
+    hits: dict[str, int] = field(default_factory=dict)
+    joints: dict[str, int] = field(default_factory=dict)
     ends_mm: float = 0.0
 
     @property
@@ -283,7 +283,6 @@ def evaluate(
     Ts = list(poses) if poses is not None else [pose(setup, np.asarray(v, dtype=float)) for v in vs]
     robot, ft = setup.cell.robot, setup.cell.flange_T_tcp
     live: list[int] = []
-    nan = float("nan")
     for i, (v, T) in enumerate(zip(vs, Ts, strict=True)):
         depth = _keepout_depth(setup, T)
         p = setup.problem.p @ T[:3, :3].T + T[:3, 3]
@@ -296,17 +295,9 @@ def evaluate(
                 stage,
                 False,
                 loss,
-                nan,
-                nan,
-                nan,
-                "",
-                beyond * 1e3,
-                depth * 1e3,
-                len(setup.sub),
-                {},
-                0,
-                {},
-                {},
+                beyond_mm=beyond * 1e3,
+                keepout_mm=depth * 1e3,
+                bad_points=len(setup.sub),
             )
         else:
             live.append(i)
@@ -329,17 +320,8 @@ def evaluate(
                     stage,
                     False,
                     INFEASIBLE + min(touch, 1.0),
-                    nan,
-                    nan,
-                    nan,
-                    "",
-                    beyond,
-                    0.0,
-                    0,
-                    {},
-                    0,
-                    end_hits,
-                    {},
+                    beyond_mm=beyond,
+                    hits=end_hits,
                 )
                 continue
             if entry > 0:
@@ -349,18 +331,8 @@ def evaluate(
                     stage,
                     False,
                     INFEASIBLE + min(entry, 1.0),
-                    nan,
-                    nan,
-                    nan,
-                    "",
-                    beyond,
-                    0.0,
-                    0,
-                    {},
-                    0,
-                    {},
-                    {},
-                    entry * 1e3,
+                    beyond_mm=beyond,
+                    ends_mm=entry * 1e3,
                 )
                 continue
             if choice.feasible and n_col == 0:
@@ -373,17 +345,11 @@ def evaluate(
                     stage,
                     True,
                     -obj,
-                    km,
-                    kmean,
-                    margin,
-                    joint,
-                    beyond,
-                    0.0,
-                    0,
-                    {},
-                    0,
-                    {},
-                    {},
+                    kappa_min=km,
+                    kappa_mean=kmean,
+                    margin_deg=margin,
+                    margin_joint=joint,
+                    beyond_mm=beyond,
                 )
                 continue
             ok = choice.pose_ok & choice.reach_ok
@@ -395,16 +361,11 @@ def evaluate(
                 stage,
                 False,
                 loss,
-                nan,
-                nan,
-                nan,
-                "",
-                beyond,
-                0.0,
-                bad,
-                coarse.reason_counts(cand, choice) if bad else {},
-                n_col,
-                hits,
-                coarse.binding_joints(setup.problem, cand) if bad else {},
+                beyond_mm=beyond,
+                bad_points=bad,
+                reasons=coarse.reason_counts(cand, choice) if bad else {},
+                collisions=n_col,
+                hits=hits,
+                joints=coarse.binding_joints(setup.problem, cand) if bad else {},
             )
     return [e for e in out if e is not None]
