@@ -21,6 +21,18 @@ from postproc.robot.cell import default_cell_path, load_cell
 from postproc.robot.library import load_robot
 from postproc.robot.model import Cell, OPWParameters, Robot
 
+#: the smallest cell file of the built-in KR 500 (robot, spindle on its bracket, part 1.6 m in front),
+#: for the tests that write a cell file and add or change keys in it
+CELL_TOML = """\
+robot = "kr500_r2800_2"
+[tool]
+xyz_mm = [250.0, 0.0, 200.0]
+abc_deg = [0.0, 90.0, 0.0]
+[workpiece]
+xyz_mm = [1600.0, -100.0, 300.0]
+abc_deg = [0.0, 0.0, 0.0]
+"""
+
 
 def spindle() -> np.ndarray:
     """``flange_T_tcp`` of a milling spindle on a 90° bracket: the tool axis (tcp z) along flange

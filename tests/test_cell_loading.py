@@ -9,21 +9,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import CELL_TOML as BASE
 
 from postproc.errors import CellError, PostprocWarning
 from postproc.robot import reach
 from postproc.robot.cell import abc_to_matrix, default_cell_path, load_cell, quaternion_to_matrix, with_robot
 from postproc.robot.library import builtin_path, load_robot
-
-BASE = """\
-robot = "kr500_r2800_2"
-[tool]
-xyz_mm = [250.0, 0.0, 200.0]
-abc_deg = [0.0, 90.0, 0.0]
-[workpiece]
-xyz_mm = [1600.0, -100.0, 300.0]
-abc_deg = [0.0, 0.0, 0.0]
-"""
 
 
 def write(tmp_path: Path, text: str, name: str = "cell.toml") -> Path:

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import CELL_TOML as BASE
 
 from postproc.errors import CellError
 from postproc.place import space
@@ -15,15 +16,6 @@ from postproc.place.evaluate import keepout_default
 from postproc.robot.cell import abc_to_matrix, load_cell
 
 ROOT = Path(__file__).resolve().parents[1]
-BASE = """\
-robot = "kr500_r2800_2"
-[tool]
-xyz_mm = [250.0, 0.0, 200.0]
-abc_deg = [0.0, 90.0, 0.0]
-[workpiece]
-xyz_mm = [1600.0, -100.0, 300.0]
-abc_deg = [0.0, 0.0, 0.0]
-"""
 
 
 def cell_with(tmp_path: Path, placement: str):  # type: ignore[no-untyped-def]
