@@ -15,7 +15,7 @@ from numpy.typing import NDArray
 
 from postproc.optimise import failure, frames, transitions, turns
 from postproc.optimise.choose import Choice, FinalPaths
-from postproc.optimise.exact import exact_kappa
+from postproc.optimise.exact import exact_at
 from postproc.optimise.maps import gamma_map
 from postproc.optimise.plan import Plan, Transition
 from postproc.optimise.problem import Problem, Timings
@@ -171,8 +171,7 @@ def assemble(
     ``safe.finish``, a windowed store evaluates the candidates again for it)."""
     t0 = time.perf_counter()
     q, gamma = r.q, r.gamma
-    T, _ = problem.poses_at(gamma)
-    kap, defl = exact_kappa(problem, q, T)
+    kap, defl = exact_at(problem, q, gamma, np.arange(problem.n))
     if reach is None:
         map_kappa = np.zeros((0, problem.M), dtype=np.float32)
         map_reason = np.zeros((0, problem.M), dtype=np.uint8)

@@ -34,8 +34,11 @@ SOLVE_CELLS = 1 << 23
 
 #: one programme's result: value, γ path ``(L,)`` and packed reach (``sum`` only)
 Result = tuple[float, NDArray[np.int64] | None, NDArray[np.uint8] | None]
-#: programme results by ``(lo, hi, branch)``
+#: programme results by ``(lo, hi, branch)``; under branch −1 the segment's live branches (those
+#: with a feasible candidate on it: ``CandidateStore.alive_in``) as ``(0.0, None, live (8,) uint8)``
 Solved = dict[tuple[int, int, int], Result]
+#: programmes to solve by ``(segment index, branch)``
+Jobs = list[tuple[int, int]]
 
 
 def unpack_reach(packed: NDArray[np.uint8], M: int) -> NDArray[np.bool_]:
@@ -63,13 +66,19 @@ class Choice:
 @dataclass(frozen=True)
 class FinalPaths:
     """The chosen branch's γ path ``path (N,)`` (grid indices; the arrival at a reconfiguration
-    point), the γ reachable along it ``reach (N, M)``, each segment's first grid index ``first
-    (S,)`` (the departure at a reconfiguration point) and the warnings of the wind-up seams."""
+    point), the γ reachable along it bit-packed along γ, ``reach_bits (N, ceil(M / 8))`` uint8 (one
+    bit per point and γ: ``reach_rows``), each segment's first grid index ``first (S,)`` (the
+    departure at a reconfiguration point) and the warnings of the wind-up seams."""
 
     path: NDArray[np.int64]
-    reach: NDArray[np.bool_]
+    reach_bits: NDArray[np.uint8]
     first: NDArray[np.int64]
     warnings: tuple[str, ...]
+    M: int
+
+    def reach_rows(self, a: int, z: int) -> NDArray[np.bool_]:
+        """``(z - a, M)`` bool: the reachable γ of points a..z-1."""
+        return unpack_reach(self.reach_bits[a:z], self.M)
 
 
 def choose(
@@ -92,16 +101,14 @@ def choose(
     t0 = time.perf_counter()
     st = store
     penalty = PENALTY * st.kappa_scale()
-    alive = st.alive()  # (8,)
     S_ = len(segs)
     values = np.full((8, S_), -np.inf)
     bott = np.full((8, S_), -np.inf)
-    ab = np.flatnonzero(alive)
     paths: dict[tuple[int, int], NDArray[np.int64]] = {}
     reaches: dict[tuple[int, int], NDArray[np.uint8]] = {}
 
     memo: Solved = {} if solved is None else solved
-    def solve(part: list[int]) -> tuple[list[tuple[int, int]], dict[tuple[int, int], int], list[Result]]:
+    def solve(part: list[int]) -> tuple[Jobs, dict[tuple[int, int], int], list[Result], Solved]:
         # segment by segment (each segment's candidates read once: a windowed store evaluates
         # them again), the programmes in batches of at most SOLVE_CELLS (point, γ) cells: the
         # batch's κ copies and padded arrays are the programme's working memory, bounded here
@@ -110,6 +117,7 @@ def choose(
         # solved, and those solved in earlier calls are reused.
         uniq_jobs: list[tuple[int, int]] = []
         twins: dict[tuple[int, int], int] = {}
+        lives: Solved = {}  # the live branches of the segments read here (see ``Solved``)
         new: dict[tuple[int, int], Result] = {}
         todo: list[tuple[int, int]] = []
         data: list[tuple[NDArray[np.float32], NDArray[np.unsignedinteger]]] = []
@@ -128,17 +136,23 @@ def choose(
         for si in part:
             lo, hi = segs[si]
             uniq: list[int] = []
-            if all((lo, hi, b) in memo for b in ab.tolist()):
+            done = memo.get((lo, hi, -1))
+            if done is not None:
                 # solved in an earlier call: its twins are the branches that share their twin's
                 # result (the same object), and the store need not be read (windows) again
-                for b in ab.tolist():
+                assert done[2] is not None
+                for b in np.flatnonzero(done[2]).tolist():
                     if b % 2 == 1 and b - 1 in uniq and memo[lo, hi, b] is memo[lo, hi, b - 1]:
                         twins[si, b] = b - 1
                     else:
                         uniq.append(b)
                 uniq_jobs.extend((si, b) for b in uniq)
                 continue
-            for b in ab.tolist():
+            # the branches feasible somewhere on the segment (the others have no plan on it:
+            # value −inf, as their programme would give), kept in the memo under branch −1
+            live = st.alive_in(lo, hi)
+            lives[lo, hi, -1] = (0.0, None, np.asarray(live, dtype=np.uint8))
+            for b in np.flatnonzero(live).tolist():
                 t = b - 1
                 if (
                     b % 2 == 1
@@ -162,7 +176,7 @@ def choose(
         if todo:
             flush()
         results = [new[job] if job in new else memo[(*segs[job[0]], job[1])] for job in uniq_jobs]
-        return uniq_jobs, twins, results
+        return uniq_jobs, twins, results, lives
 
     report(progress, "optimise", 0, S_)
     # split the segments over the worker threads (balanced by points)
@@ -172,7 +186,8 @@ def choose(
     same: dict[tuple[int, int], int] = {}
     with ThreadPoolExecutor(max_workers=threads) as pool:
         solved_now = list(pool.map(solve, parts))
-    for part, twins, results in solved_now:
+    for part, twins, results, lives in solved_now:
+        memo.update(lives)
         same.update(twins)
         by_job = dict(zip(part, results, strict=True))
         for (si, b), t in twins.items():  # a twin shares its partner's result object (see ``solve``)
@@ -248,7 +263,7 @@ def final_paths(problem: Problem, store: CandidateStore, choice: Choice) -> Fina
     n = problem.n
     warnings: list[str] = []
     path = np.full(n, -1, dtype=np.int64)
-    reach = np.zeros((n, problem.M), dtype=bool)
+    reach = np.zeros((n, (problem.M + 7) // 8), dtype=np.uint8)  # bit-packed along γ
     first = np.full(len(segs), -1, dtype=np.int64)
     floor = tau if isinstance(tau, float) else None
     prev_hi = 0
@@ -295,8 +310,9 @@ def final_paths(problem: Problem, store: CandidateStore, choice: Choice) -> Fina
         path[lo + ov : hi] = pth[0][ov:]
         first[si] = pth[0][0]
         if (si, b) in choice.reach and not windup:
-            reach[lo + ov : hi] = unpack_reach(choice.reach[si, b], problem.M)[ov:]
+            reach[lo + ov : hi] = choice.reach[si, b][ov:]
         else:
             k = store.kappa(b, lo, hi)[None] if k is None else k
-            reach[lo + ov : hi] = dp.reachable(k[0], store.masks(b, lo, hi), problem.D)[ov:]
-    return FinalPaths(path=path, reach=reach, first=first, warnings=tuple(warnings))
+            r = dp.reachable(k[0], store.masks(b, lo, hi), problem.D)
+            reach[lo + ov : hi] = np.packbits(r[ov:], axis=1)
+    return FinalPaths(path=path, reach_bits=reach, first=first, warnings=tuple(warnings), M=problem.M)

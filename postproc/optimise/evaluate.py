@@ -112,12 +112,13 @@ def forbid_unsafe_retracts(problem: Problem, store: CandidateStore, timings: Tim
 class WindowedStore(CandidateStore):
     """The ``CandidateStore`` reading interface over windows of points evaluated on demand
     (docs/method.md §5.5, memory): a request ``(lo, hi)`` is served from a cached window that
-    contains it, else the points lo..hi are evaluated again (``evaluate_block``, the point before
+    contains it, else the points lo..hi are evaluated (``evaluate_block``, the point before
     included for the masks) into a small ``CandidateStore`` of their own; at most
-    ``cache_bytes`` of windows are kept. What the whole-path stages need is kept from the first
-    pass: the live branches and the κ sample of ``kappa_scale``. The writes (``forbid``,
-    ``set_masks``) are recorded and applied to every window made afterwards, so a window
-    evaluated again reads exactly as the whole store would."""
+    ``cache_bytes`` of windows are kept. Nothing is evaluated before the first read but the κ
+    sample of ``kappa_scale`` (``evaluate_windowed``); the live branches of a range come from
+    its window (``alive_in``; the points' summaries are kept, one byte per point). The writes
+    (``forbid``, ``set_masks``) are recorded and applied to every window made afterwards, so a
+    window evaluated again reads exactly as the whole store would."""
 
     def __init__(self, problem: Problem, cache_bytes: int | None = None) -> None:
         self.n, self.M = problem.n, problem.M
@@ -129,31 +130,42 @@ class WindowedStore(CandidateStore):
         self._cache_bytes = store_mod.WINDOW_CACHE_BYTES if cache_bytes is None else cache_bytes
         self._windows: OrderedDict[tuple[int, int], CandidateStore] = OrderedDict()
         self._lock = threading.Lock()
-        self._alive = np.zeros(8, dtype=bool)
+        #: per point the branches with a feasible γ, bit b for branch b (valid where ``_seen``)
+        self._live = np.zeros(problem.n, dtype=np.uint8)
+        self._seen = np.zeros(problem.n, dtype=bool)
         self._sample: list[list[NDArray[np.float32]]] = [[] for _ in range(4)]
         self._forbids: list[tuple[int, NDArray[np.uint8]]] = []
         self._edits: list[tuple[int, int, int, NDArray[np.unsignedinteger]]] = []
 
-    # -- the first pass -----------------------------------------------------------------------
-    def note(self, lo: int, hi: int, res: kernel.BlockResult) -> None:
-        """Keep the summary of evaluated points lo..hi: live branches, rows of the κ sample."""
+    # -- the κ sample -------------------------------------------------------------------------
+    def note(self, res: kernel.BlockResult) -> None:
+        """Keep the κ sample of the evaluated sample points (``sample_points``, in order)."""
         feasible = (res.reason == Reason.FEASIBLE).reshape(8, -1).any(axis=1)
-        step = max(1, self.n // 2000)
-        rows = np.arange(-lo % step, hi - lo, step)
         with self._lock:
-            self._alive |= feasible
             for a in range(4):
                 ak = res.arm_kappa[a]
                 if not (feasible[2 * a] or feasible[2 * a + 1]) or np.isnan(ak).all():
                     continue
-                self._sample[a].append(np.asarray(ak[rows], dtype=np.float32))
+                self._sample[a].append(np.asarray(ak, dtype=np.float32))
+
+    def sample_points(self) -> NDArray[np.int64]:
+        """The CL points of the whole store's κ sample (``CandidateStore.kappa_scale``)."""
+        return np.arange(0, self.n, max(1, self.n // 2000), dtype=np.int64)
 
     def alive(self) -> NDArray[np.bool_]:
-        return self._alive.copy()
+        """``(8,)`` branches with a feasible candidate at the points read so far."""
+        bits = np.bitwise_or.reduce(self._live[self._seen]) if self._seen.any() else np.uint8(0)
+        return np.asarray((int(bits) >> np.arange(8)) & 1, dtype=bool)
+
+    def alive_in(self, lo: int, hi: int) -> NDArray[np.bool_]:
+        if not self._seen[lo:hi].all():
+            self.window(lo, hi)
+        bits = int(np.bitwise_or.reduce(self._live[lo:hi])) if hi > lo else 0
+        return np.asarray((bits >> np.arange(8)) & 1, dtype=bool)
 
     def kappa_scale(self) -> float:
-        # the same rows and the same NaN as the whole store's sample (an arm is allocated where
-        # it is feasible somewhere; its rows of the blocks where it is not stay NaN)
+        # the whole store's sample: the same rows, NaN where an arm is infeasible (an arm is
+        # allocated where it is feasible somewhere; its rows of the blocks where it is not stay NaN)
         vals = [np.concatenate(s) for s in self._sample if s]
         if not vals:
             return 1.0
@@ -162,8 +174,12 @@ class WindowedStore(CandidateStore):
         return float(np.median(v)) if v.size else 1.0
 
     # -- windows ------------------------------------------------------------------------------
-    def window(self, lo: int, hi: int) -> tuple[int, CandidateStore]:
-        """``(first point, store)`` of a window that holds points lo..hi."""
+    def window(
+        self, lo: int, hi: int, q_arm: int | None = None, keep: bool = True
+    ) -> tuple[int, CandidateStore]:
+        """``(first point, store)`` of a window that holds points lo..hi: a cached one, or lo..hi
+        evaluated now (with the joint values of arm ``q_arm`` in its ``q_cache`` while they fit
+        ``store.Q_CACHE_BYTES``; kept in the cache unless ``keep`` is False: read once)."""
         with self._lock:
             for (wlo, whi), w in self._windows.items():
                 if wlo <= lo and hi <= whi:
@@ -174,7 +190,8 @@ class WindowedStore(CandidateStore):
         for blo in range(lo, hi, p.block):
             out = evaluate_block(p, blo, min(hi, blo + p.block))
             res = out.result
-            w.put(blo - lo, out.hi - lo, res.reason, res.arm_kappa, out.masks, None, out.feasible)
+            q = {q_arm: out.q32[q_arm]} if q_arm in out.q32 else None
+            w.put(blo - lo, out.hi - lo, res.reason, res.arm_kappa, out.masks, q, out.feasible)
         with self._lock:
             for j, why in self._forbids:
                 if lo <= j < hi:
@@ -183,6 +200,11 @@ class WindowedStore(CandidateStore):
                 a, z = max(lo, elo), min(hi, ehi)
                 if a < z:
                     w.set_masks(b, a - lo, z - lo, values[a - elo : z - elo])
+            feas = (w.reason == Reason.FEASIBLE).any(axis=2)  # (8, L)
+            self._live[lo:hi] = np.packbits(feas, axis=0, bitorder="little")[0]
+            self._seen[lo:hi] = True
+            if not keep:
+                return lo, w
             self._windows[lo, hi] = w
             size = 0
             drop = []
@@ -197,6 +219,7 @@ class WindowedStore(CandidateStore):
     def forbid(self, j: int, reason: NDArray[np.uint8]) -> None:
         with self._lock:
             self._forbids.append((j, reason.copy()))
+            self._seen[j] = False  # its live branches: from the next window that holds it
             for (wlo, whi), w in self._windows.items():
                 if wlo <= j < whi:
                     w.forbid(j - wlo, reason)
@@ -244,21 +267,17 @@ class WindowedStore(CandidateStore):
 def evaluate_windowed(
     problem: Problem, timings: Timings | None = None, progress: Progress | None = None
 ) -> WindowedStore:
-    """The first pass of a ``WindowedStore``: every block through the kernel once (no masks), for
-    the live branches and the κ sample; the candidates themselves are evaluated again per window
-    when a later stage reads them."""
+    """A ``WindowedStore`` with its κ sample (every ``n // 2000``-th point through the kernel, in
+    blocks): the candidates themselves are evaluated when a later stage reads them, window by
+    window."""
     store = WindowedStore(problem)
-    blocks = list(problem.blocks())
-
-    def one(b: tuple[int, int]) -> tuple[int, int, kernel.BlockResult, dict[str, float]]:
+    pts = store.sample_points()
+    blocks = [pts[i : i + problem.block] for i in range(0, pts.size, problem.block)]
+    for done, b in enumerate(blocks):
         timing: dict[str, float] = {}
-        return (*b, problem.evaluate_block(*b, timing=timing), timing)
-
-    with ThreadPoolExecutor(max_workers=problem.threads) as pool:
-        for done, (lo, hi, res, timing) in enumerate(pool.map(one, blocks)):
-            store.note(lo, hi, res)
-            if timings is not None:
-                for k, v in timing.items():
-                    timings.add(k, v)
-            report(progress, "evaluate", done + 1, len(blocks))
+        store.note(problem.evaluate_points(b, timing=timing))
+        if timings is not None:
+            for k, v in timing.items():
+                timings.add(k, v)
+        report(progress, "evaluate", done + 1, len(blocks))
     return store

@@ -141,6 +141,17 @@ class Problem:
             self.kp, coeffs, self.cos_sin, self.p[lo:hi], self.R0[lo:hi, :, 2], u, branches, timing=timing
         )
 
+    def evaluate_points(
+        self, points: NDArray[np.int64], timing: dict[str, float] | None = None
+    ) -> kernel.BlockResult:
+        """``evaluate_block`` on the CL points ``points (P,)`` (the same values: the kernel works
+        pose by pose)."""
+        coeffs = kernel.linear_pose_coeffs(self.R0[points], self.p[points], self.tcp_T_flange)
+        u = None if self.u is None else self.u[points]
+        return kernel.evaluate_block(
+            self.kp, coeffs, self.cos_sin, self.p[points], self.R0[points, :, 2], u, timing=timing
+        )
+
     def ik(self, lo: int, hi: int, arm: int | None = None) -> tuple[F64, NDArray[np.uint8]]:
         """Joint values ``(8, 6, P, M)`` and pose reasons ``(8, P, M)`` of points lo..hi (no
         Jacobian, no index); ``arm`` restricts the work to branches 2·arm, 2·arm + 1."""

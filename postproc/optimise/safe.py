@@ -22,13 +22,11 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
 from postproc.motion import check as motion_check
 from postproc.motion import cycle
 from postproc.optimise import assemble, choose, collide, transitions
-from postproc.optimise.baselines import baselines
-from postproc.optimise.maps import gamma_map
+from postproc.optimise.lastpass import last_pass
 from postproc.optimise.plan import Plan, Transition
 from postproc.optimise.problem import Problem, Progress, Timings
 from postproc.optimise.store import CandidateStore
@@ -40,15 +38,15 @@ SMALL_ROUNDS = 2  # rounds that drop reorientations too small to be worth their 
 @dataclass(frozen=True)
 class SafeMotion:
     """The result of the rounds: the ``plan`` of the last round (no baselines, no motion summary,
-    no γ map yet), the last round's ``choice``, ``rows`` and reachable γ ``reach (N, M)`` (for the
-    map), the reconfiguration points that were
+    no γ map yet), the last round's ``choice``, ``rows`` and ``final`` paths (their reachable γ for
+    the map), the reconfiguration points that were
     ``dropped`` (why) and those still allowed (``soft``), how many ``levels`` higher each
     reorients, and the ``warnings`` so far."""
 
     plan: Plan
     choice: choose.Choice
     rows: assemble.Rows
-    reach: NDArray[np.bool_]
+    final: choose.FinalPaths
     dropped: dict[int, str]
     soft: frozenset[int]
     levels: dict[int, int]
@@ -142,7 +140,7 @@ def plan_motion(
         plan=plan,
         choice=choice,
         rows=rows,
-        reach=final.reach,
+        final=final,
         dropped=dropped,
         soft=frozenset(soft),
         levels=levels,
@@ -177,19 +175,12 @@ def finish(
                 )
     choice = motion.choice
     warnings += assemble.check_steps(problem, plan.q, sorted(motion.rows.departures))
-    t0 = time.perf_counter()
-    map_kappa, map_reason = gamma_map(store, motion.rows.branch, motion.reach)  # the last round's
-    plan = dataclasses.replace(plan, map_kappa=map_kappa, map_reason=map_reason)
-    timings.tick("final", t0)
-    bases = baselines(
-        problem,
-        store,
-        choice.segs,
-        choice.branch,
-        plan.branch.astype("int64"),
-        timings=timings,
-        progress=progress,
+    # the γ map and the baselines, each segment's candidates read once
+    last = last_pass(
+        problem, store, choice, motion.final, plan.branch.astype("int64"), timings=timings, progress=progress
     )
+    plan = dataclasses.replace(plan, map_kappa=last.map_kappa, map_reason=last.map_reason)
+    bases = last.baselines
     t0 = time.perf_counter()
     summary = result.summary(plan)
     summary["reconfigurations"] = sum(1 for t in plan.transitions if t.reason == "reconfigure")

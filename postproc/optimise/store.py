@@ -177,6 +177,15 @@ class CandidateStore:
         self.reason[:, j] = np.where((cur == Reason.FEASIBLE) & (reason != Reason.FEASIBLE), reason, cur)
 
     # -- reading ------------------------------------------------------------------------------
+    def window(
+        self, lo: int, hi: int, q_arm: int | None = None, keep: bool = True
+    ) -> tuple[int, CandidateStore]:
+        """``(first point, store)`` of a store that holds points lo..hi, read with indices less
+        that first point: this store itself (a ``WindowedStore`` evaluates a window; ``q_arm``
+        asks it to keep that arm's joint values in the window's ``q_cache``, ``keep`` False:
+        not cached, read once)."""
+        return 0, self
+
     def reasons(self, lo: int, hi: int) -> NDArray[np.uint8]:
         """``(8, L, M)`` reason codes of points lo..hi (a view where the store keeps them whole)."""
         return self.reason[:, lo:hi]
@@ -222,6 +231,10 @@ class CandidateStore:
     def alive(self) -> NDArray[np.bool_]:
         """``(8,)`` branches with a feasible candidate somewhere (kept up to date by ``put``)."""
         return self._alive.copy()
+
+    def alive_in(self, lo: int, hi: int) -> NDArray[np.bool_]:
+        """``(8,)`` branches with a feasible candidate among points lo..hi (now: after ``forbid``)."""
+        return np.asarray((self.reasons(lo, hi) == Reason.FEASIBLE).any(axis=(1, 2)), dtype=bool)
 
     def kappa_scale(self) -> float:
         """A typical κ (median of a sample of the feasible values), for the |Δγ| penalty."""

@@ -64,6 +64,22 @@ def reseam(
         store.set_masks(b, blo, bhi, dp.step_masks(prev, q, problem.lim[blo:bhi], wide, problem.D))
 
 
+#: points per piece of ``branch_ik`` (the 8 solutions and their temporaries: about 2 kB per point)
+CHUNK = 1 << 15
+
+
+def branch_ik(problem: Problem, gamma: F64, branch: NDArray[np.int64], points: NDArray[np.int64]) -> F64:
+    """``(K, 6)`` rad: the IK solution of branch ``branch (K,)`` (``kinematics.ik``, in [-π, π))
+    at γ ``gamma (K,)`` of the CL points ``points (K,)``, ``CHUNK`` points at a time."""
+    k = gamma.size
+    q = np.empty((k, 6))
+    for lo in range(0, k, CHUNK):
+        hi = min(k, lo + CHUNK)
+        _, Tf = problem.poses_at(gamma[lo:hi], points=points[lo:hi])
+        q[lo:hi] = kinematics.ik(problem.cell.robot, Tf)[np.arange(hi - lo), branch[lo:hi]]
+    return q
+
+
 def joints(
     problem: Problem,
     gamma: F64,
@@ -77,9 +93,7 @@ def joints(
     ``branch`` are per entry of ``points`` (CL point indices; default: every point once) and
     ``segs`` are ranges of those entries."""
     robot = problem.cell.robot
-    _, Tf = problem.poses_at(gamma, points=points)
-    q_all = kinematics.ik(robot, Tf)  # (N, 8, 6) in [-π, π)
-    q = q_all[np.arange(gamma.size), branch]
+    q = branch_ik(problem, gamma, branch, np.arange(gamma.size) if points is None else points)
     kp = problem.kp
     ref = kp.centre
     q = ref + kinematics.wrap(q - ref)

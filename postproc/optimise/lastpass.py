@@ -1,0 +1,118 @@
+"""The last read of the candidates (docs/method.md §5.5, §6): segment by segment in path order,
+the γ map's rows of the plan's branch and the baselines' programmes, so that each segment's
+candidates are read once (a ``WindowedStore`` evaluates each segment once here, on the worker
+threads, instead of once for the map and once more for the baselines).
+
+``last_pass(problem, store, choice, final) -> LastPass``: the map (κ and reason codes of the
+plan's branch, "joint step" where a pose is feasible but not reachable along the final paths) and
+the ``Baseline`` of each of ``baselines.NAMES``."""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from collections.abc import Callable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from postproc.optimise import baselines as base_mod
+from postproc.optimise.choose import Choice, FinalPaths
+from postproc.optimise.plan import Baseline, Reason
+from postproc.optimise.problem import Problem, Progress, Timings, report
+from postproc.optimise.store import CandidateStore
+
+F32 = NDArray[np.float32]
+U8 = NDArray[np.uint8]
+I64 = NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class LastPass:
+    """``map_kappa (N, M)`` float32 N/µm and ``map_reason (N, M)`` uint8 of the plan's branch of
+    each point, and the baselines by name."""
+
+    map_kappa: F32
+    map_reason: U8
+    baselines: dict[str, Baseline]
+
+
+@dataclass(frozen=True)
+class _Segment:
+    """What one segment gives: the baselines' grid paths over its points ``lo..hi``, and the
+    map's rows of its own points ``a..hi`` (``a = lo + 1`` where it shares its first point with
+    the segment before, whose row that point is)."""
+
+    lo: int
+    a: int
+    hi: int
+    paths: tuple[I64, ...]
+    kappa: F32
+    reason: U8
+
+
+def last_pass(
+    problem: Problem,
+    store: CandidateStore,
+    choice: Choice,
+    final: FinalPaths,
+    plan_branch: I64,
+    *,
+    timings: Timings | None = None,
+    progress: Progress | None = None,
+) -> LastPass:
+    """See the module docstring; ``plan_branch (N,)`` the plan's branch per point (the baselines'
+    joint values are on it); ``progress("baselines", done, total)`` per segment."""
+    t0 = time.perf_counter()
+    segs, br = choice.segs, choice.branch
+    n, M = problem.n, problem.M
+    paths = {name: np.full(n, -1, dtype=np.int64) for name in base_mod.NAMES}
+    map_kappa = np.empty((n, M), dtype=np.float32)
+    map_reason = np.empty((n, M), dtype=np.uint8)
+
+    def one(si: int) -> _Segment:
+        lo, hi = segs[si]
+        b = int(br[si])
+        # a segment sharing its first point with the one before (a reconfiguration point) starts
+        # there in its departure state: the rows keep the arrival of the segment before
+        a = lo + int(si > 0 and lo < segs[si - 1][1])
+        off, w = store.window(lo, hi, q_arm=b // 2, keep=False)  # read once: not cached
+        got = base_mod.segment_paths(problem, w, off, b, lo, hi)
+        kap = w.kappa(b, a - off, hi - off)  # (L, M), NaN where infeasible
+        rea = w.reasons(a - off, hi - off)[b]
+        step = (rea == Reason.FEASIBLE) & ~final.reach_rows(a, hi)
+        return _Segment(lo, a, hi, got, kap, np.where(step, np.uint8(Reason.JOINT_STEP), rea))
+
+    with ThreadPoolExecutor(max_workers=problem.threads) as pool:
+        for done, seg in enumerate(_in_order(pool, one, range(len(segs)), ahead=problem.threads + 1)):
+            o = seg.a - seg.lo
+            for name, pth in zip(base_mod.NAMES, seg.paths, strict=True):
+                paths[name][seg.a : seg.hi] = pth[o:]
+            map_kappa[seg.a : seg.hi] = seg.kappa
+            map_reason[seg.a : seg.hi] = seg.reason
+            report(progress, "baselines", done + 1, len(segs))
+    bases = base_mod.from_paths(problem, paths, plan_branch)
+    if timings is not None:
+        timings.tick("baselines", t0)
+    return LastPass(map_kappa=map_kappa, map_reason=map_reason, baselines=bases)
+
+
+def _in_order(
+    pool: ThreadPoolExecutor, fn: Callable[[int], _Segment], items: range, ahead: int
+) -> Iterator[_Segment]:
+    """``fn`` over ``items`` on ``pool``, the results in order, at most ``ahead`` in flight (each
+    holds a segment's candidates: the lookahead bounds the memory)."""
+    it = iter(items)
+    pending: deque[Future[_Segment]] = deque()
+    for x in it:
+        pending.append(pool.submit(fn, x))
+        if len(pending) >= ahead:
+            break
+    while pending:
+        res = pending.popleft().result()
+        nxt = next(it, None)
+        if nxt is not None:
+            pending.append(pool.submit(fn, nxt))
+        yield res
