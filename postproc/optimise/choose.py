@@ -150,15 +150,17 @@ def choose(
                 continue
             # the branches feasible somewhere on the segment (the others have no plan on it:
             # value −inf, as their programme would give), kept in the memo under branch −1
-            live = st.alive_in(lo, hi)
+            off, w = st.window(lo, hi, keep=False)  # read once (a windowed store: evaluated now)
+            a, z = lo - off, hi - off
+            live = w.alive_in(a, z)
             lives[lo, hi, -1] = (0.0, None, np.asarray(live, dtype=np.uint8))
             for b in np.flatnonzero(live).tolist():
                 t = b - 1
                 if (
                     b % 2 == 1
                     and t in uniq
-                    and np.array_equal(st.feasible(b, lo, hi), st.feasible(t, lo, hi))
-                    and np.array_equal(st.masks(b, lo, hi), st.masks(t, lo, hi))
+                    and np.array_equal(w.feasible(b, a, z), w.feasible(t, a, z))
+                    and np.array_equal(w.masks(b, a, z), w.masks(t, a, z))
                 ):
                     twins[si, b] = t
                 else:
@@ -171,7 +173,7 @@ def choose(
                 if todo and cells + size > SOLVE_CELLS:
                     flush()
                 todo.append((si, b))
-                data.append((st.kappa(b, lo, hi), st.masks(b, lo, hi)))
+                data.append((w.kappa(b, a, z), w.masks(b, a, z)))
                 cells += size
         if todo:
             flush()
@@ -235,9 +237,10 @@ def choose(
                 for b in cands.tolist():
                     s = 0.0
                     for lo, hi in segs:
+                        off, w = st.window(lo, hi, keep=False)
                         vv, _ = dp.viterbi_sum(
-                            st.kappa(b, lo, hi)[None],
-                            st.masks(b, lo, hi)[None],
+                            w.kappa(b, lo - off, hi - off)[None],
+                            w.masks(b, lo - off, hi - off)[None],
                             problem.D,
                             0.0,
                             floor=best,

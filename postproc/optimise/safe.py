@@ -162,9 +162,6 @@ def finish(
     timings = Timings() if timings is None else timings
     plan, dropped, soft, levels = motion.plan, motion.dropped, motion.soft, motion.levels
     warnings = list(motion.warnings)
-    t0 = time.perf_counter()
-    result = motion_check.check(plan, problem.keepout)  # the whole program, once
-    timings.tick("check", t0)
     for j in sorted(dropped):
         if j not in soft or levels.get(j, 0) > 0:
             where = f"point {j + 1} (line {int(problem.toolpath.line[j])})"
@@ -180,12 +177,15 @@ def finish(
         problem, store, choice, motion.final, plan.branch.astype("int64"), timings=timings, progress=progress
     )
     plan = dataclasses.replace(plan, map_kappa=last.map_kappa, map_reason=last.map_reason)
-    bases = last.baselines
     t0 = time.perf_counter()
+    # the whole program, once (after the last pass: its move table and the pass's windows are
+    # not held at the same time)
+    result = motion_check.check(plan, problem.keepout)
+    t0 = timings.tick("check", t0)
     summary = result.summary(plan)
     summary["reconfigurations"] = sum(1 for t in plan.transitions if t.reason == "reconfigure")
     summary["kept_continuous"] = sorted(int(j) + 1 for j in dropped if j not in soft)
-    plan = dataclasses.replace(plan, baselines=bases)
+    plan = dataclasses.replace(plan, baselines=last.baselines)
     summary["cycle_time_s"] = cycle.summary(plan, result.moves)
     timings.tick("cycle", t0)
     plan = dataclasses.replace(
