@@ -13,6 +13,7 @@ import numpy as np
 from conftest import make_cell, make_robot, rot
 
 from postproc.cl.toolpath import FEED, RAPID, RAPID_KINDS, Event, Operation, ToolPath
+from postproc.optimise.maps import full_map
 from postproc.optimise.plan import Plan
 from postproc.robot.model import Cell
 
@@ -117,6 +118,6 @@ def make_plan(
         toolpath=tp, cell=cell, gamma=gamma, q=q, kappa=kappa, deflection=500.0 / (kappa * 1e6),
         branch=np.zeros(n, dtype=np.int8), segment=segment, mcs_R_tcp=mcs_R_tcp, x_ref=x_ref,
         base_T_mcs=base_T_mcs, gamma_grid=grid,
-        map_kappa=np.full((n, len(grid)), 0.4, dtype=np.float32),
-        map_reason=np.zeros((n, len(grid)), dtype=np.uint8), index="xiong", objective="sum",
+        gamma_map=full_map(np.full((n, len(grid)), 0.4, dtype=np.float32),
+                           np.zeros((n, len(grid)), dtype=np.uint8)), index="xiong", objective="sum",
     )

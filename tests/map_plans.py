@@ -13,6 +13,7 @@ import numpy as np
 from conftest import make_cell, make_robot
 
 from postproc.cl.toolpath import FEED, RAPID, Operation, ToolPath
+from postproc.optimise.maps import full_map
 from postproc.optimise.plan import Baseline, Plan, Reason
 from postproc.robot.model import Cell
 
@@ -108,7 +109,7 @@ def make_plan(n: int = 400, step_deg: float = 1.0, seed: int = 0, unreachable: b
     return Plan(
         toolpath=tp, cell=cell, gamma=gamma, q=q, kappa=kappa, deflection=deflection, branch=branch,
         segment=segment, mcs_R_tcp=np.tile(np.eye(3), (n, 1, 1)), x_ref=np.tile([1.0, 0.0, 0.0], (n, 1)),
-        base_T_mcs=base_T_mcs, gamma_grid=grid, map_kappa=kmap, map_reason=reason, index="xiong",
+        base_T_mcs=base_T_mcs, gamma_grid=grid, gamma_map=full_map(kmap, reason), index="xiong",
         objective="sum", baselines=baselines, warnings=("crafted optimiser warning",),
         stage_seconds={"evaluate": 0.5, "dp": 0.1},
     )

@@ -42,13 +42,13 @@ def test_unreachable_error_carries_the_gamma_map_of_the_failed_path() -> None:
     plan = err.plan
     assert plan is not None and len(plan) == len(tp) == 7
     assert np.all(np.isnan(plan.gamma)) and np.all(np.isnan(plan.q))
-    assert plan.map_reason.shape == (7, plan.gamma_grid.size)
-    assert np.all(plan.map_reason[3:5] == Reason.UNREACHABLE)
-    assert np.all(plan.map_reason[:3] == Reason.FEASIBLE)  # the first three points are fine everywhere
-    assert np.all(np.isfinite(plan.map_kappa[:3])) and np.all(np.isnan(plan.map_kappa[3:5]))
+    assert plan.gamma_map.reason.shape == (7, plan.gamma_grid.size)
+    assert np.all(plan.gamma_map.reason[3:5] == Reason.UNREACHABLE)
+    assert np.all(plan.gamma_map.reason[:3] == Reason.FEASIBLE)  # the first three points are fine everywhere
+    assert np.all(np.isfinite(plan.gamma_map.kappa[:3])) and np.all(np.isnan(plan.gamma_map.kappa[3:5]))
     # after the gap nothing is reachable along the segment: feasible poses become "joint step"
-    assert not np.any(plan.map_reason[5:] == Reason.FEASIBLE)
-    assert np.any(plan.map_reason[5:] == Reason.JOINT_STEP)
+    assert not np.any(plan.gamma_map.reason[5:] == Reason.FEASIBLE)
+    assert np.any(plan.gamma_map.reason[5:] == Reason.JOINT_STEP)
 
 
 def test_cli_writes_map_and_report_but_no_program_for_an_infeasible_path(

@@ -68,7 +68,7 @@ def _bracket_box(cell: object, q: np.ndarray) -> Obstacle:
 def test_a_cell_without_obstacles_has_no_collision_figures(free):
     _, plan = free
     assert plan.collision == {}
-    assert not np.any(plan.map_reason == Reason.COLLISION)
+    assert not np.any(plan.gamma_map.reason == Reason.COLLISION)
 
 
 def test_the_plan_turns_away_from_an_object_where_the_free_plan_would_hit_it(free):
@@ -86,9 +86,9 @@ def test_the_plan_turns_away_from_an_object_where_the_free_plan_would_hit_it(fre
     assert np.all(moves.clearance > 0)  # and the moves between the points are clear along their sweep
     assert abs(np.angle(np.exp(1j * (plan.gamma[mid] - plan0.gamma[mid])))) > np.deg2rad(3)
     # the γ map shows what the search found, in its own code; the report counts and places it
-    assert np.any(plan.map_reason[mid] == Reason.COLLISION)
+    assert np.any(plan.gamma_map.reason[mid] == Reason.COLLISION)
     info = plan.collision
-    assert info["colliding_candidates"] >= int(np.sum(plan.map_reason == Reason.COLLISION))
+    assert info["colliding_candidates"] >= int(np.sum(plan.gamma_map.reason == Reason.COLLISION))
     (obj,) = info["objects"]
     assert obj["object"] == "post" and obj["min_clearance_mm"] > 0
     assert obj["robot_part"] in model.part_names and 1 <= obj["point"] <= len(plan)
@@ -113,7 +113,7 @@ def test_an_object_in_the_way_at_every_gamma_is_named_in_the_error(free):
     assert re.search(r"(spindle body|flange) against `wall`", pts[0].reason)
     assert abs(pts[0].index - mid) < 20 and all(p.line == int(tp.line[p.index]) for p in pts)
     assert f"point {pts[0].index + 1} (line {pts[0].line}): {pts[0].reason}" in str(err.value)
-    assert err.value.plan is not None and np.all(err.value.plan.map_reason[mid] != Reason.FEASIBLE)
+    assert err.value.plan is not None and np.all(err.value.plan.gamma_map.reason[mid] != Reason.FEASIBLE)
 
 
 def test_collisions_switched_off_leave_the_plan_as_without_obstacles(free):
@@ -136,8 +136,10 @@ def test_a_windowed_store_avoids_the_object_as_the_whole_store_does(free, monkey
     monkeypatch.setattr(store, "WHOLE_STORE_BYTES", 0)
     monkeypatch.setattr(store, "WINDOW_CACHE_BYTES", 1)
     win = optimise(long_path(), cell)
-    for field in ("gamma", "q", "map_kappa", "map_reason"):
+    for field in ("gamma", "q"):
         np.testing.assert_array_equal(getattr(whole, field), getattr(win, field))
+    np.testing.assert_array_equal(whole.gamma_map.kappa, win.gamma_map.kappa)
+    np.testing.assert_array_equal(whole.gamma_map.reason, win.gamma_map.reason)
     drop = {"seconds"}  # the time differs, everything else is the same
     assert {k: v for k, v in whole.collision.items() if k not in drop} == {
         k: v for k, v in win.collision.items() if k not in drop

@@ -95,8 +95,8 @@ def test_plan_kappa_is_the_reported_index_and_beats_every_baseline(plan_sum):
         assert plan.kappa.sum() >= b.kappa.sum() - 1e-3 * len(plan), name
     # the γ map holds the chosen γ's κ (float32 search value vs exact LAPACK value)
     cols = np.searchsorted(plan.gamma_grid, plan.gamma - 1e-12)
-    np.testing.assert_allclose(plan.map_kappa[np.arange(len(plan)), cols], plan.kappa, rtol=1e-5)
-    assert (plan.map_reason[np.arange(len(plan)), cols] == Reason.FEASIBLE).all()
+    np.testing.assert_allclose(plan.gamma_map.kappa[np.arange(len(plan)), cols], plan.kappa, rtol=1e-5)
+    assert (plan.gamma_map.reason[np.arange(len(plan)), cols] == Reason.FEASIBLE).all()
     # deflection: 500 N in the weakest direction is between 1/κ_max and far beyond
     assert np.all(plan.deflection > 0) and np.all(plan.deflection < 5e-3)
     for stage in ("ik", "jacobian", "index", "dp"):
@@ -134,10 +134,10 @@ def test_gamma_may_jump_only_at_reconfiguration_points_and_joint_steps_are_marke
     free = np.zeros(dg.size, dtype=bool)
     free[recon] = True
     assert np.all(dg[~free] <= plan.cell.constraints.dgamma_max + 1e-9)
-    assert set(np.unique(plan.map_reason).tolist()) <= {0, 2, 3, 4, 5, 6}
+    assert set(np.unique(plan.gamma_map.reason).tolist()) <= {0, 2, 3, 4, 5, 6}
     # joint-step cells are feasible poses that the programme cannot reach
-    js = plan.map_reason == Reason.JOINT_STEP
-    assert np.isfinite(plan.map_kappa[js]).all()
+    js = plan.gamma_map.reason == Reason.JOINT_STEP
+    assert np.isfinite(plan.gamma_map.kappa[js]).all()
 
 
 def test_unreachable_path_is_refused_with_points_lines_and_reasons():
@@ -164,7 +164,7 @@ def test_tool_axis_collinear_with_a6_gives_the_warning():
     plan = optimise(wavy_path(n=30, feed=0.002), make_cell(flange_T_tcp=ft))
     assert any("collinear with A6" in w for w in plan.warnings)
     # and indeed κ does not depend on γ there
-    row = plan.map_kappa[5][np.isfinite(plan.map_kappa[5])]
+    row = plan.gamma_map.kappa[5][np.isfinite(plan.gamma_map.kappa[5])]
     assert row.size > 10 and np.ptp(row) <= 1e-5 * row.max()
 
 
@@ -364,14 +364,14 @@ def test_an_empty_tool_path_gives_an_empty_plan_with_a_warning():
         op=tp.op[:0],
     )
     plan = optimise(empty, make_cell())
-    assert len(plan) == 0 and plan.map_kappa.shape == (0, 360)
+    assert len(plan) == 0 and plan.gamma_map.kappa.shape == (0, 360)
     assert any("no motions" in w for w in plan.warnings)
 
 
 def test_a_single_point_segment_is_planned():
     plan = optimise(wavy_path(n=1), make_cell())
     assert len(plan) == 1 and np.isfinite(plan.kappa[0])
-    assert plan.kappa[0] == pytest.approx(np.nanmax(plan.map_kappa[0]), rel=1e-5)
+    assert plan.kappa[0] == pytest.approx(np.nanmax(plan.gamma_map.kappa[0]), rel=1e-5)
 
 
 def test_wind_up_repair_also_works_for_the_maxmin_objective():
@@ -394,7 +394,7 @@ def test_thread_count_does_not_change_the_plan(monkeypatch):
     two = optimise(tp, make_cell())
     np.testing.assert_array_equal(one.gamma, two.gamma)
     np.testing.assert_array_equal(one.q, two.q)
-    np.testing.assert_array_equal(one.map_reason, two.map_reason)
+    np.testing.assert_array_equal(one.gamma_map.reason, two.gamma_map.reason)
 
 
 def test_the_programme_in_small_batches_gives_the_same_plan(monkeypatch):
@@ -460,8 +460,10 @@ def test_a_store_evaluated_window_by_window_gives_the_same_plan(monkeypatch, cas
     whole = optimise(tp, cell, objective=objective)
     _windowed(monkeypatch, 1)
     win = optimise(tp, cell, objective=objective)
-    for field in ("gamma", "q", "kappa", "branch", "map_kappa", "map_reason"):
+    for field in ("gamma", "q", "kappa", "branch"):
         np.testing.assert_array_equal(getattr(whole, field), getattr(win, field))
+    np.testing.assert_array_equal(whole.gamma_map.kappa, win.gamma_map.kappa)
+    np.testing.assert_array_equal(whole.gamma_map.reason, win.gamma_map.reason)
     assert whole.warnings == win.warnings
     from postproc.optimise.safe import _key
 
@@ -480,4 +482,4 @@ def test_an_unreachable_path_is_reported_the_same_from_a_windowed_store(monkeypa
         optimise(wavy_path(n=20), make_cell(base_T_wobj=bw))
     assert str(whole.value) == str(win.value)
     assert whole.value.plan is not None and win.value.plan is not None
-    np.testing.assert_array_equal(whole.value.plan.map_reason, win.value.plan.map_reason)
+    np.testing.assert_array_equal(whole.value.plan.gamma_map.reason, win.value.plan.gamma_map.reason)

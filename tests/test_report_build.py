@@ -15,6 +15,7 @@ from map_plans import UNREACHABLE_SPAN, make_plan
 
 from postproc.cl.toolpath import Event
 from postproc.errors import TargetError
+from postproc.optimise.maps import full_map
 from postproc.report import atomic
 from postproc.report.report import SCHEMA_ID, build_report, count_warnings, dumps, jsonable, write_report
 from postproc.report.schema import ReportError, validate_report
@@ -189,16 +190,16 @@ def test_points_infeasible_for_every_gamma_are_listed_with_reason_and_line(plan,
     assert [p["index"] for p in inf["points"]] == list(range(a, b))
     assert inf["points"][0] == {"index": a, "line": int(plan.toolpath.line[a]), "reason": "unreachable",
                                 "message": "unreachable for every γ", "cells": {"unreachable": 360}}
-    counts = np.bincount(plan.map_reason.ravel(), minlength=7)
+    counts = np.bincount(plan.gamma_map.reason.ravel(), minlength=7)
     assert inf["map_cells"]["joint limit"] == int(counts[2]) > 0
-    assert sum(inf["map_cells"].values()) == plan.map_reason.size
+    assert sum(inf["map_cells"].values()) == plan.gamma_map.reason.size
 
 
 def test_mixed_reasons_for_every_gamma_are_counted(plan):
-    reason = plan.map_reason.copy()
+    reason = plan.gamma_map.reason.copy()
     reason[5, :100] = 2
     reason[5, 100:] = 6
-    p = dataclasses.replace(plan, map_reason=reason)
+    p = dataclasses.replace(plan, gamma_map=full_map(plan.gamma_map.kappa, reason))
     pts = {q["index"]: q for q in _report(p)["infeasible"]["points"]}
     assert pts[5]["cells"] == {"joint step": 260, "joint limit": 100}
     assert pts[5]["reason"] == "joint step"

@@ -13,8 +13,9 @@ from conftest import shipped_cell
 
 from postproc.cl.reader import read_toolpath
 from postproc.cl.toolpath import RAPID
+from postproc.optimise.maps import reduce_map
 from postproc.optimise.search import optimise
-from postproc.report.plot import build_figure, map_rgb, reduce_map, write_plot
+from postproc.report.plot import MAX_COLUMNS, MAX_ROWS, build_figure, map_rgb, write_plot
 from postproc.report.progress import Progress
 from postproc.report.report import build_report, write_report
 from postproc.report.schema import validate_report
@@ -134,9 +135,9 @@ def test_image_shows_the_real_maps_colours_cell_by_cell(chain, tmp_path):
     write_plot(plan, path)
     img = np.rint(imread(str(path)) * 255).astype(np.uint8)
     fig, ax, _ = build_figure(plan)
-    kappa, reason, pe, _ = reduce_map(plan.map_kappa, plan.map_reason)
+    kappa, reason, pe, _ = reduce_map(plan.gamma_map, MAX_COLUMNS, MAX_ROWS)
     assert len(pe) - 1 == len(plan)  # small path: one column per point
-    finite = plan.map_kappa[np.isfinite(plan.map_kappa)]
+    finite = plan.gamma_map.kappa[np.isfinite(plan.gamma_map.kappa)]
     expected = map_rgb(kappa, reason, float(finite.min()), float(finite.max()), colormaps["viridis"])
     # Cells away from every drawn line (chosen γ, baselines, segment starts) and from the edges.
     grid_deg = np.rad2deg(plan.gamma_grid)

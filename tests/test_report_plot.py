@@ -20,8 +20,9 @@ from map_plans import (
 )
 
 from postproc.errors import TargetError
+from postproc.optimise.maps import bin_edges, full_map, reduce_map
 from postproc.optimise.plan import REASONS, Reason
-from postproc.report.plot import REASON_COLOURS, bin_edges, reduce_map, reduce_series, write_plot
+from postproc.report.plot import MAX_ROWS, REASON_COLOURS, reduce_series, write_plot
 
 mpl_image = pytest.importorskip("matplotlib.image")
 
@@ -132,7 +133,7 @@ def test_reduction_keeps_a_single_bad_point_of_a_large_path():
     kappa[12_345, 77] = 0.01
     reason[777, 200] = Reason.JOINT_STEP
     kappa[777, 200] = np.nan
-    k, r, pe, ge = reduce_map(kappa, reason, max_columns=1000)
+    k, r, pe, ge = reduce_map(full_map(kappa, reason), 1000, MAX_ROWS)
     assert k.shape == r.shape == (len(pe) - 1, m) and len(pe) - 1 <= 1000 and len(ge) - 1 == m
     col = np.searchsorted(pe, 12_345, side="right") - 1
     assert k.min() == np.float32(0.01) and k[col, 77] == np.float32(0.01)
@@ -148,7 +149,7 @@ def test_reduction_shows_the_most_severe_reason_of_a_bin_and_rows_too():
     reason[3, 1000:1003] = [Reason.JOINT_STEP, Reason.UNREACHABLE, Reason.WRIST]
     reason[4, 2000] = Reason.JOINT_LIMIT
     reason[4, 2001] = Reason.WRIST
-    k, r, pe, ge = reduce_map(kappa, reason, max_columns=5, max_rows=720)
+    k, r, pe, ge = reduce_map(full_map(kappa, reason), 5, 720)
     assert r.shape == (5, 720) and (ge[1] - ge[0]) == 5
     assert r[1, 1000 // 5] == Reason.UNREACHABLE
     assert r[2, 2000 // 5] == Reason.JOINT_LIMIT
@@ -223,7 +224,7 @@ def test_every_displayed_cell_is_the_worst_of_its_bin(n, m, cols, rows, seed):
     kappa = rng.uniform(0.1, 1.0, (n, m)).astype(np.float32)
     reason = rng.choice(8, size=(n, m), p=[0.65, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05]).astype(np.uint8)
     kappa[reason != 0] = np.nan
-    k, r, pe, ge = reduce_map(kappa, reason, max_columns=cols, max_rows=rows)
+    k, r, pe, ge = reduce_map(full_map(kappa, reason), cols, rows)
     assert k.shape == (len(pe) - 1, len(ge) - 1) and len(pe) - 1 <= cols and len(ge) - 1 <= rows
     assert pe[0] == 0 and pe[-1] == n and ge[0] == 0 and ge[-1] == m
     severity = [0, 7, 6, 5, 4, 3, 1, 2]  # unreachable worst ... collision, joint step least

@@ -14,8 +14,8 @@ import pytest
 
 from postproc.cl.reader import read_toolpath
 from postproc.errors import TargetError
+from postproc.optimise.maps import reduce_map
 from postproc.optimise.search import optimise
-from postproc.report.plot import reduce_map
 from postproc.report.preview import decode_array, read_payload, render_page, write_preview
 from postproc.report.preview_collision import PoseClearance
 from postproc.report.preview_data import (
@@ -169,7 +169,7 @@ def test_large_path_gives_a_bounded_page_with_every_point_in_the_colouring(plotl
     assert data.path_xyz.shape == (30_000, 3) and data.path_kappa.shape == (30_000,)
     assert len(data) <= MAX_SHOWN + 2
     assert data.map_kappa.shape[0] <= MAP_COLUMNS and data.map_kappa.shape[1] <= MAP_ROWS
-    kappa, reason, _, _ = reduce_map(plan.map_kappa, plan.map_reason, MAP_COLUMNS, MAP_ROWS)
+    kappa, reason, _, _ = reduce_map(plan.gamma_map, MAP_COLUMNS, MAP_ROWS)
     assert np.array_equal(data.map_reason, reason)
     assert np.array_equal(data.map_kappa, kappa, equal_nan=True)
     html = render_page(data)

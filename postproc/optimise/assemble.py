@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from postproc.optimise import failure, frames, transitions, turns
 from postproc.optimise.choose import Choice, FinalPaths
 from postproc.optimise.exact import exact_kappa
-from postproc.optimise.maps import gamma_map
+from postproc.optimise.maps import empty_map, gamma_map
 from postproc.optimise.plan import Plan, Transition
 from postproc.optimise.problem import Problem, Timings
 from postproc.optimise.store import CandidateStore
@@ -173,11 +173,7 @@ def assemble(
     q, gamma = r.q, r.gamma
     T, _ = problem.poses_at(gamma)
     kap, defl = exact_kappa(problem, q, T)
-    if reach is None:
-        map_kappa = np.zeros((0, problem.M), dtype=np.float32)
-        map_reason = np.zeros((0, problem.M), dtype=np.uint8)
-    else:
-        map_kappa, map_reason = gamma_map(store, r.branch, reach)
+    gmap = empty_map(problem.M) if reach is None else gamma_map(store, r.branch, lambda a, z: reach[a:z])
     mcs_R = frames.turned_frames(problem.mcs_R0, gamma)
     timings.tick("final", t0)
     return Plan(
@@ -193,8 +189,7 @@ def assemble(
         x_ref=problem.x_ref,
         base_T_mcs=problem.base_T_mcs,
         gamma_grid=problem.grid,
-        map_kappa=map_kappa,
-        map_reason=map_reason,
+        gamma_map=gmap,
         index=problem.index,
         objective=problem.objective,
         warnings=tuple(warnings),
@@ -241,8 +236,7 @@ def empty_plan(problem: Problem, timings: Timings) -> Plan:
         x_ref=np.zeros((0, 3)),
         base_T_mcs=problem.base_T_mcs,
         gamma_grid=problem.grid,
-        map_kappa=np.zeros((0, M), dtype=np.float32),
-        map_reason=np.zeros((0, M), dtype=np.uint8),
+        gamma_map=empty_map(M),
         index=problem.index,
         objective=problem.objective,
         warnings=problem.warnings + ("the tool path has no motions",),

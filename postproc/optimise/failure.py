@@ -131,7 +131,7 @@ def failure_plan(
             mine = branch[lo:hi] == b
             r = dp.reachable(st.kappa(b, lo, hi), st.masks(b, lo, hi), problem.D)  # (L, M)
             reach[lo:hi][mine] = r[mine]
-    map_kappa, map_reason = gamma_map(store, branch, reach)
+    gmap = gamma_map(store, branch, lambda a, z: reach[a:z])
     nan = np.full(n, np.nan)
     return Plan(
         toolpath=problem.toolpath,
@@ -146,8 +146,7 @@ def failure_plan(
         x_ref=problem.x_ref,
         base_T_mcs=problem.base_T_mcs,
         gamma_grid=problem.grid,
-        map_kappa=map_kappa,
-        map_reason=map_reason,
+        gamma_map=gmap,
         index=problem.index,
         objective=problem.objective,
         warnings=tuple(warnings),

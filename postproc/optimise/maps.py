@@ -1,32 +1,189 @@
 """The γ map of a plan (docs/method.md §6): κ and the reason code of every γ at every CL point, on
-the branch the plan uses there, with "joint step" where a pose is feasible but not reachable."""
+the branch the plan uses there, with "joint step" where a pose is feasible but not reachable.
+
+The map is bounded for any path length. A path of at most ``MAP_ROWS`` points keeps one row per
+point. A longer path's points are binned into at most ``MAP_ROWS`` rows of consecutive points, each
+reduced by the one rule every reader of the map uses (``reduce_bins``): per γ the smallest κ of the
+bin, and the most severe reason present in it. The bins refine the readers' own (``DISPLAY_COLUMNS``:
+the plot's columns and the preview page's), so a reader reduces bins of bins and shows exactly what
+it would show from the whole map. What must stay exact over every (point, γ) cell is counted while
+the map is built: the cells per reason, the cells not evaluated, the range of κ, and the reason
+counts of every point whose every γ is infeasible. The map is built streaming, ``CHUNK`` points at a
+time, so its peak beyond the result is O(CHUNK × M).
+"""
 
 from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Iterator
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from postproc.optimise.plan import Reason
+from postproc.optimise.plan import REASONS, GammaMap, Reason
 from postproc.optimise.store import CandidateStore
+
+F32 = NDArray[np.float32]
+U8 = NDArray[np.uint8]
+I64 = NDArray[np.int64]
 
 #: points per read of the store (a ``WindowedStore`` evaluates a chunk outside its windows again)
 CHUNK = 4096
+#: Most rows of a plan's γ map: a path of more points is binned (a row then covers ~N / MAP_ROWS
+#: points). Far above what any reader shows (``DISPLAY_COLUMNS``); 20 000 rows of 360 γ are 36 MB.
+MAP_ROWS = 20_000
+#: The point resolutions the map is shown at: the plot's columns (``report.plot.MAX_COLUMNS``) and
+#: the preview page's (``report.preview_data.MAP_COLUMNS``). The bins of a long path's map refine
+#: ``bin_edges(N, c)`` for each, so those readers show exactly what the whole map would give.
+DISPLAY_COLUMNS: tuple[int, ...] = (1400, 400)
+
+#: When several reasons fall into one bin, the one kept: higher rank wins.
+#: by code: feasible .. joint step, collision (between the pose's own reasons and "joint step")
+_REASON_RANK = np.array([0, 7, 6, 5, 4, 3, 1, 2], dtype=np.uint8)
+_RANK_TO_CODE = np.argsort(_REASON_RANK).astype(np.uint8)  # rank -> code
+
+ReachRows = Callable[[int, int], NDArray[np.bool_]]
 
 
-def gamma_map(
-    store: CandidateStore, branch: NDArray[np.int64], reach: NDArray[np.bool_]
-) -> tuple[NDArray[np.float32], NDArray[np.uint8]]:
-    """The γ map of ``branch (N,)``: κ ``(N, M)`` float32 (NaN where infeasible) and reason codes
-    ``(N, M)``, with "joint step" where a pose is feasible but not reachable (``reach (N, M)``)."""
-    n = branch.size
-    map_kappa = np.empty((n, store.M), dtype=np.float32)
+def bin_edges(n: int, max_bins: int) -> I64:
+    """Start indices of ``ceil(n / ceil(n / max_bins))`` equal bins over ``n`` items, plus ``n``
+    (the last bin possibly shorter)."""
+    if n <= 0:
+        return np.zeros(1, dtype=np.int64)
+    size = -(-n // max(int(max_bins), 1))
+    return np.r_[np.arange(0, n, size, dtype=np.int64), n]
+
+
+def map_point_edges(n: int) -> I64:
+    """The point edges ``(K+1,)`` of the rows of the γ map of a path of ``n`` points: ``0..n`` (a
+    row per point) when ``n <= MAP_ROWS``, else the union of ``bin_edges(n, c)`` for every
+    ``DISPLAY_COLUMNS`` c and of equal bins filling the rest of ``MAP_ROWS`` (K <= MAP_ROWS).
+    Where ``MAP_ROWS`` cannot hold the display bins as well (a tiny ``MAP_ROWS``), equal bins."""
+    if n <= MAP_ROWS:
+        return np.arange(n + 1, dtype=np.int64)
+    spare = MAP_ROWS - sum(DISPLAY_COLUMNS)
+    if spare < 1:
+        return bin_edges(n, MAP_ROWS)
+    # k sets of at most b_i bins have at most sum(b_i - 1) interior edges: <= MAP_ROWS rows
+    parts = [bin_edges(n, spare), *(bin_edges(n, c) for c in DISPLAY_COLUMNS)]
+    return np.unique(np.concatenate(parts))
+
+
+def reduce_bins(
+    kappa: NDArray[np.floating[Any]], reason: NDArray[np.integer[Any]], starts: I64, axis: int
+) -> tuple[F32, U8]:
+    """The map's one reduction rule: ``kappa`` and ``reason`` (equal shapes) reduced along ``axis``
+    over the bins starting at ``starts`` (increasing, the first 0): per bin the smallest κ (NaN only
+    if all are NaN) and the most severe reason (unreachable > joint limit > wrist > shoulder >
+    elbow > collision > joint step), ``Reason.FEASIBLE`` only if every cell is feasible."""
+    k = np.fmin.reduceat(np.asarray(kappa, dtype=np.float32), starts, axis=axis)
+    rank = np.maximum.reduceat(_REASON_RANK[np.asarray(reason, dtype=np.uint8)], starts, axis=axis)
+    return k.astype(np.float32, copy=False), _RANK_TO_CODE[rank]
+
+
+def reduce_map(gmap: GammaMap, max_point_bins: int, max_gamma_bins: int) -> tuple[F32, U8, I64, I64]:
+    """The map ``gmap`` as a reader shows it: its rows reduced by ``reduce_bins`` to at most
+    ``max_point_bins × max_gamma_bins`` cells.
+
+    Returns ``(kappa (n, m) float32, reason (n, m) uint8, point_edges (n+1,), gamma_edges (m+1,))``,
+    ``point_edges`` in CL points. The point bins are ``bin_edges(N, max_point_bins)`` wherever the
+    rows have those edges (always for a map of one row per point, and for ``DISPLAY_COLUMNS``); an
+    edge inside a row moves to the row's start, so a bin is always made of whole rows.
+    """
+    kap, rea, rows = gmap.kappa, gmap.reason, gmap.point_edges
+    k, m = kap.shape
+    wanted = bin_edges(gmap.points, max_point_bins)  # in points
+    at = np.unique(np.searchsorted(rows, wanted, side="right") - 1)  # row indices, 0 .. K
+    ge = bin_edges(m, max_gamma_bins)
+    if k and at.size - 1 < k:
+        kap, rea = reduce_bins(kap, rea, at[:-1], axis=0)
+    if m and ge.size - 1 < m:
+        kap, rea = reduce_bins(kap, rea, ge[:-1], axis=1)
+    return kap, rea, rows[at], ge
+
+
+def gamma_map(store: CandidateStore, branch: NDArray[np.int64], reach_rows: ReachRows) -> GammaMap:
+    """The γ map of ``branch (N,)`` (each point on its own branch), with "joint step" where a pose
+    is feasible but not reachable: ``reach_rows(a, z)`` gives the reachable γ ``(z - a, M)`` bool
+    of points a..z-1. Read from the store ``CHUNK`` points at a time, each chunk reduced into the
+    map's rows before the next is read."""
+    n = int(branch.size)
     starts = np.flatnonzero(np.r_[True, np.diff(branch) != 0]) if n else np.zeros(0, dtype=np.int64)
-    map_reason = np.empty((n, store.M), dtype=np.uint8)
-    for lo, hi in zip(starts.tolist(), [*starts[1:].tolist(), n], strict=True):
-        for a in range(lo, hi, CHUNK):  # in chunks: a windowed store evaluates them again
-            z = min(hi, a + CHUNK)
+
+    def chunks() -> Iterator[tuple[int, F32, U8]]:
+        for lo, hi in zip(starts.tolist(), [*starts[1:].tolist(), n], strict=True):
             b = int(branch[lo])
-            map_kappa[a:z] = store.kappa(b, a, z)
-            map_reason[a:z] = store.reasons(a, z)[b]
-    map_reason[(map_reason == Reason.FEASIBLE) & ~reach] = Reason.JOINT_STEP
-    return map_kappa, map_reason
+            for a in range(lo, hi, CHUNK):  # in chunks: a windowed store evaluates them again
+                z = min(hi, a + CHUNK)
+                reason = store.reasons(a, z)[b]  # (L, M), a view of the store: never written
+                step = (reason == Reason.FEASIBLE) & ~np.asarray(reach_rows(a, z), dtype=bool)
+                yield a, store.kappa(b, a, z), np.where(step, np.uint8(Reason.JOINT_STEP), reason)
+
+    return _build(n, store.M, chunks())
+
+
+def full_map(kappa: NDArray[np.floating[Any]], reason: NDArray[np.integer[Any]]) -> GammaMap:
+    """The ``GammaMap`` of a whole map ``kappa (N, M)`` float32 N/µm, ``reason (N, M)`` codes (a
+    plan made by hand; the reference the tests compare a streamed map with)."""
+    kap = np.asarray(kappa, dtype=np.float32)
+    rea = np.asarray(reason, dtype=np.uint8)
+    if kap.shape != rea.shape or kap.ndim != 2:
+        raise ValueError(f"map kappa {kap.shape} and reason {rea.shape} must be equal 2-D shapes")
+    n = kap.shape[0]
+    return _build(n, kap.shape[1], ((a, kap[a:a + CHUNK], rea[a:a + CHUNK]) for a in range(0, n, CHUNK)))
+
+
+def empty_map(m: int) -> GammaMap:
+    """A map without rows, ``(0, m)`` (a plan whose map is made later, or of no points)."""
+    return full_map(np.zeros((0, m), dtype=np.float32), np.zeros((0, m), dtype=np.uint8))
+
+
+def _build(n: int, m: int, chunks: Iterable[tuple[int, F32, U8]]) -> GammaMap:
+    """Fold the chunks ``(first point, kappa (L, M), reason (L, M))``, in order and covering
+    0..n, into the rows of ``map_point_edges(n)`` and the exact counts."""
+    edges = map_point_edges(n)
+    kappa = np.full((edges.size - 1, m), np.nan, dtype=np.float32)  # (K, M)
+    rank = np.zeros((edges.size - 1, m), dtype=np.uint8)  # (K, M)
+    counts = np.zeros(len(REASONS), dtype=np.int64)
+    not_evaluated = 0
+    k_lo, k_hi = np.inf, -np.inf
+    dead_points: list[I64] = []
+    dead_counts: list[NDArray[np.int32]] = []
+    done = 0
+    for a, kc, rc in chunks:
+        z = a + kc.shape[0]
+        if a != done or rc.shape != kc.shape or np.any(rc >= len(REASONS)):
+            raise ValueError(f"map chunk at point {a}: expected point {done} and codes 0..{len(REASONS) - 1}")
+        done = z
+        counts += np.bincount(rc.ravel(), minlength=len(REASONS))
+        finite = np.isfinite(kc)
+        not_evaluated += int(np.count_nonzero(~finite & (rc == Reason.FEASIBLE)))
+        if finite.any():
+            vals = kc[finite]
+            k_lo, k_hi = min(k_lo, float(vals.min())), max(k_hi, float(vals.max()))
+        dead = np.flatnonzero(np.all(rc != Reason.FEASIBLE, axis=1))
+        if dead.size:  # points without a feasible γ: their reasons per point, exactly
+            sub = rc[dead]  # (P, M)
+            dead_points.append(a + dead)
+            per = [np.count_nonzero(sub == c, axis=1) for c in range(len(REASONS))]
+            dead_counts.append(np.stack(per, axis=1).astype(np.int32))  # (P, R)
+        i0 = int(np.searchsorted(edges, a, side="right")) - 1  # the row holding point a
+        i1 = int(np.searchsorted(edges, z, side="left"))  # rows i0..i1-1 meet a..z-1
+        local = np.maximum(edges[i0:i1], a) - a
+        kr, rr = reduce_bins(kc, rc, local, axis=0)
+        np.fmin(kappa[i0:i1], kr, out=kappa[i0:i1])  # a row split between chunks: both halves
+        np.maximum(rank[i0:i1], _REASON_RANK[rr], out=rank[i0:i1])
+    if done != n:
+        raise ValueError(f"the map's chunks cover points 0..{done - 1} of {n}")
+    return GammaMap(
+        kappa=kappa,
+        reason=_RANK_TO_CODE[rank],
+        point_edges=edges,
+        counts=counts,
+        not_evaluated=not_evaluated,
+        kappa_range=(k_lo, k_hi) if k_lo <= k_hi else None,
+        infeasible=np.concatenate(dead_points) if dead_points else np.zeros(0, dtype=np.int64),
+        infeasible_counts=(
+            np.concatenate(dead_counts) if dead_counts else np.zeros((0, len(REASONS)), dtype=np.int32)
+        ),
+    )

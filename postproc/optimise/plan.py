@@ -18,7 +18,7 @@ if TYPE_CHECKING:
 
 class Reason(IntEnum):
     """Why a candidate pose (CL point × γ × IK branch) cannot be used: the uint8 codes of
-    ``Plan.map_reason`` and of the optimiser's candidates (docs/method.md §5). ``FEASIBLE`` (0) means
+    ``Plan.gamma_map`` and of the optimiser's candidates (docs/method.md §5). ``FEASIBLE`` (0) means
     usable. The values are part of the report's format: never renumber them."""
 
     FEASIBLE = 0
@@ -127,6 +127,52 @@ class Baseline:
 
 
 @dataclass(frozen=True)
+class GammaMap:
+    """The γ map of a plan (docs/method.md §6), bounded for any path length (``optimise.maps``).
+
+    Rows: ``kappa (K, M)`` float32 N/µm on the plan's branch of each point (NaN where infeasible)
+    and ``reason (K, M)`` uint8 ``Reason`` codes; row i covers the CL points ``point_edges[i]`` ..
+    ``point_edges[i+1] - 1`` (``point_edges (K+1,)`` int64, 0 up to N, increasing) and holds per γ
+    the smallest κ of those points and the most severe reason (``maps.reduce_bins``). A path of at
+    most ``maps.MAP_ROWS`` points has one row per point (K = N, the map itself); a longer one at
+    most ``MAP_ROWS`` rows.
+    Exact over every (point, γ) cell of the whole map: ``counts (len(REASONS),)`` int64 cells per
+    reason code; ``not_evaluated`` feasible cells without a κ; ``kappa_range`` the smallest and the
+    largest finite κ (None without one); ``infeasible (P,)`` int64 the points whose every γ is
+    infeasible, increasing, and ``infeasible_counts (P, len(REASONS))`` int32 their cells per reason.
+    """
+
+    kappa: NDArray[np.float32]
+    reason: NDArray[np.uint8]
+    point_edges: NDArray[np.int64]
+    counts: NDArray[np.int64]
+    not_evaluated: int
+    kappa_range: tuple[float, float] | None
+    infeasible: NDArray[np.int64]
+    infeasible_counts: NDArray[np.int32]
+
+    def __post_init__(self) -> None:
+        k, m = np.shape(self.kappa) if np.ndim(self.kappa) == 2 else (-1, -1)
+        edges = np.asarray(self.point_edges)
+        if k < 0 or np.shape(self.reason) != (k, m):
+            raise ValueError(f"map kappa {np.shape(self.kappa)} and reason {np.shape(self.reason)} "
+                             "must be equal 2-D shapes")
+        if np.any(np.asarray(self.reason) >= len(REASONS)):
+            raise ValueError(f"map reason holds codes outside 0..{len(REASONS) - 1}")
+        if edges.shape != (k + 1,) or edges[0] != 0 or np.any(np.diff(edges) <= 0):
+            raise ValueError(f"map point_edges must rise from 0 in {k + 1} steps, got {edges.shape}")
+        if np.shape(self.counts) != (len(REASONS),) or int(np.sum(self.counts)) != int(edges[-1]) * m:
+            raise ValueError(f"map counts must give the {int(edges[-1])} × {m} cells by reason")
+        if np.shape(self.infeasible_counts) != (np.size(self.infeasible), len(REASONS)):
+            raise ValueError("map infeasible_counts must have a row of reason counts per infeasible point")
+
+    @property
+    def points(self) -> int:
+        """N, the CL points the map covers."""
+        return int(self.point_edges[-1])
+
+
+@dataclass(frozen=True)
 class Plan:
     """The optimised plan for a ToolPath on a Cell.
 
@@ -144,9 +190,9 @@ class Plan:
       ``mcs_R_tcp (N, 3, 3)`` the tool frame in the operation's MCS (z = -axis), for LIN/MoveL poses;
       ``x_ref (N, 3)`` the parallel-transported reference x axis in the MCS (γ = 0 direction).
     Per operation: ``base_T_mcs (n_ops, 4, 4)`` m.
-    The γ map, for the plot and the report: ``gamma_grid (M,)`` rad, ``map_kappa (N, M)`` float32
-    N/µm on the chosen branch of each point's segment (NaN where infeasible), ``map_reason (N, M)``
-    uint8 ``Reason`` codes (``REASONS`` names them).
+    The γ map, for the plot and the report: ``gamma_grid (M,)`` rad, ``gamma_map`` κ and the
+    ``Reason`` codes (``REASONS`` names them) over CL point × γ on the chosen branch of each point's
+    segment, at most ``maps.MAP_ROWS`` rows of points (``GammaMap``).
     The moves between the CL motions: ``transitions`` (ordered by ``before``), the ``keepout``
     volume they were planned against, and ``motion``: the motion checker's summary (largest
     deviation from the CL path, smallest clearance, cycle time; ``postproc.motion.check``);
@@ -166,8 +212,7 @@ class Plan:
     x_ref: NDArray[np.float64]
     base_T_mcs: NDArray[np.float64]
     gamma_grid: NDArray[np.float64]
-    map_kappa: NDArray[np.float32]
-    map_reason: NDArray[np.uint8]
+    gamma_map: GammaMap
     index: str
     objective: str
     baselines: dict[str, Baseline] = field(default_factory=dict)

@@ -178,8 +178,8 @@ def finish(
     choice = motion.choice
     warnings += assemble.check_steps(problem, plan.q, sorted(motion.rows.departures))
     t0 = time.perf_counter()
-    map_kappa, map_reason = gamma_map(store, motion.rows.branch, motion.reach)  # the last round's
-    plan = dataclasses.replace(plan, map_kappa=map_kappa, map_reason=map_reason)
+    reach = motion.reach  # the last round's
+    plan = dataclasses.replace(plan, gamma_map=gamma_map(store, motion.rows.branch, lambda a, z: reach[a:z]))
     timings.tick("final", t0)
     bases = baselines(
         problem,

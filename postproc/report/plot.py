@@ -7,7 +7,9 @@ boundaries. Bottom: κ along the path for the plan and each baseline.
 
 A path with more points than the image has columns is reduced without hiding a bad point: the points
 are binned into columns and each column keeps its worst value (the smallest κ, and an infeasibility
-reason whenever any point of the bin has one in that γ row). matplotlib is the optional extra ``plot``;
+reason whenever any point of the bin has one in that γ row), by the map's own rule
+(``postproc.optimise.maps.reduce_map``; the map of a long path is binned already, its bins refine
+these columns, so the image is the one the whole map would give). matplotlib is the optional extra ``plot``;
 it is imported only here, and only the object-oriented Agg canvas is used (no pyplot, no global
 backend switch).
 """
@@ -23,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from postproc.errors import TargetError
+from postproc.optimise.maps import DISPLAY_COLUMNS, reduce_map
 from postproc.optimise.plan import REASONS, Reason
 from postproc.report.atomic import write_bytes_atomic
 from postproc.report.summary import plan_summaries
@@ -44,11 +47,6 @@ REASON_COLOURS: dict[str, tuple[int, int, int]] = {
 #: A cell with neither κ nor reason (not evaluated).
 NO_DATA_COLOUR = (255, 255, 255)
 
-#: When several reasons fall into one displayed cell, the one shown: higher rank wins.
-#: by code: feasible .. joint step, collision (between the pose's own reasons and "joint step")
-_REASON_RANK = np.array([0, 7, 6, 5, 4, 3, 1, 2], dtype=np.uint8)
-_RANK_TO_CODE = np.argsort(_REASON_RANK).astype(np.uint8)  # rank -> code
-
 #: Line styles of the baselines: (label, colour, dash pattern).
 BASELINE_STYLES: dict[str, tuple[str, str, Any]] = {
     "greedy": ("greedy, point by point", "#00c8e0", "--"),
@@ -57,56 +55,15 @@ BASELINE_STYLES: dict[str, tuple[str, str, Any]] = {
 }
 _OTHER_BASELINE: tuple[str, Any] = ("#607d8b", "-.")
 
-MAX_COLUMNS = 1400
+#: Point columns of the map image at most (one of the map's ``DISPLAY_COLUMNS``: shown exactly).
+MAX_COLUMNS = DISPLAY_COLUMNS[0]
 #: Above this many segments their starts are marked by ticks above the map, not lines through it.
 MAX_SEGMENT_LINES = 40
 #: Operations are named on the κ plot when there are at most this many.
 MAX_OPERATION_LABELS = 12
+#: γ rows of the map image at most.
 MAX_ROWS = 720
 PLOT_FORMATS = ("png", "svg", "pdf")
-
-# The worst-value rule is the same for columns (points) and rows (γ): bins of equal size along an
-# axis, the last one possibly shorter.
-
-
-def bin_edges(n: int, max_bins: int) -> NDArray[np.int64]:
-    """Start indices of ``ceil(n / ceil(n / max_bins))`` equal bins over ``n`` items, plus ``n``."""
-    if n <= 0:
-        return np.zeros(1, dtype=np.int64)
-    size = -(-n // max(int(max_bins), 1))
-    return np.r_[np.arange(0, n, size, dtype=np.int64), n]
-
-
-def reduce_map(
-    map_kappa: NDArray[np.floating[Any]],
-    map_reason: NDArray[np.integer[Any]],
-    max_columns: int = MAX_COLUMNS,
-    max_rows: int = MAX_ROWS,
-) -> tuple[NDArray[np.float32], NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]]:
-    """Reduce ``map_kappa (N, M)`` and ``map_reason (N, M)`` to at most ``max_columns × max_rows``.
-
-    Returns ``(kappa (n, m) float32, reason (n, m) uint8, point_edges (n+1,), gamma_edges (m+1,))``:
-    each displayed cell holds the smallest κ of its bin (NaN only if all are NaN) and the most severe
-    infeasibility reason present in its bin (unreachable > joint limit > wrist > shoulder > elbow >
-    collision > joint step), ``Reason.FEASIBLE`` only if every cell of the bin is feasible.
-    """
-    kappa = np.asarray(map_kappa, dtype=np.float32)
-    reason = np.asarray(map_reason, dtype=np.uint8)
-    if kappa.shape != reason.shape or kappa.ndim != 2:
-        raise ValueError(f"map_kappa {kappa.shape} and map_reason {reason.shape} must be equal 2-D shapes")
-    if np.any(reason >= len(REASONS)):
-        raise ValueError(f"map_reason holds codes outside 0..{len(REASONS) - 1}")
-    n, m = kappa.shape
-    pe = bin_edges(n, max_columns)
-    ge = bin_edges(m, max_rows)
-    rank = _REASON_RANK[reason]  # (N, M)
-    if n and len(pe) - 1 < n:
-        kappa = np.fmin.reduceat(kappa, pe[:-1], axis=0)
-        rank = np.maximum.reduceat(rank, pe[:-1], axis=0)
-    if m and len(ge) - 1 < m:
-        kappa = np.fmin.reduceat(kappa, ge[:-1], axis=1)
-        rank = np.maximum.reduceat(rank, ge[:-1], axis=1)
-    return kappa.astype(np.float32, copy=False), _RANK_TO_CODE[rank], pe, ge
 
 
 def reduce_series(values: NDArray[np.floating[Any]], edges: NDArray[np.int64]) -> NDArray[np.float64]:
@@ -191,18 +148,17 @@ def build_figure(plan: Plan, *, dpi: int = 110, max_columns: int = MAX_COLUMNS) 
     if n == 0:
         raise TargetError("--plot: the plan has no points, nothing to draw")
     grid = np.rad2deg(np.asarray(plan.gamma_grid, dtype=np.float64))
-    if grid.shape[0] != plan.map_kappa.shape[1]:
-        raise ValueError("plan.gamma_grid does not match the columns of plan.map_kappa")
+    gmap = plan.gamma_map
+    if grid.shape[0] != gmap.kappa.shape[1]:
+        raise ValueError("plan.gamma_grid does not match the γ columns of plan.gamma_map")
+    if gmap.points != n:
+        raise ValueError(f"plan.gamma_map covers {gmap.points} points, the plan has {n}")
     step = float(np.median(np.diff(grid))) if grid.shape[0] > 1 else 360.0
-    kappa_r, reason_r, pe, ge = reduce_map(plan.map_kappa, plan.map_reason, max_columns=max_columns)
-    finite = plan.map_kappa[np.isfinite(plan.map_kappa)]
-    if finite.size:
-        vmin, vmax = float(finite.min()), float(finite.max())
-    else:
-        vmin, vmax = 0.0, 1.0
+    kappa_r, reason_r, pe, ge = reduce_map(gmap, max_columns, MAX_ROWS)
+    vmin, vmax = gmap.kappa_range if gmap.kappa_range is not None else (0.0, 1.0)  # of every cell
     cmap = colormaps["viridis"]
     rgb = map_rgb(kappa_r, reason_r, vmin, vmax, cmap)
-    counts = np.bincount(np.asarray(plan.map_reason, dtype=np.uint8).ravel(), minlength=len(REASONS))
+    counts = gmap.counts  # every (point, γ) cell, also of a binned map
 
     fig = figure_cls(figsize=(13.0, 8.2), dpi=dpi, layout="constrained")
     canvas_cls(fig)
@@ -218,13 +174,17 @@ def build_figure(plan: Plan, *, dpi: int = 110, max_columns: int = MAX_COLUMNS) 
     y1 = grid[-1] + step / 2.0
     y_img = y0 + step * float(ge[1] - ge[0]) * (len(ge) - 1)  # >= y1 when the last bin is short
     # Columns have equal width except the last: draw them on the uniform grid of the first bin.
+    # (Columns made of a binned map's rows at a resolution it was not binned for are unequal by
+    # less than a row: spread evenly over the path.)
     width = float(pe[1] - pe[0])
+    sizes = np.diff(pe)[:-1]
+    x_img = 0.5 + width * (len(pe) - 1) if np.all(sizes == sizes[:1]) else n + 0.5
     ax.imshow(
         rgb,
         origin="lower",
         aspect="auto",
         interpolation="nearest",
-        extent=(0.5, 0.5 + width * (len(pe) - 1), y0, y_img),
+        extent=(0.5, x_img, y0, y_img),
     )
     ax.set_xlim(0.5, n + 0.5)
     ax.set_ylim(y0, y1)
@@ -282,7 +242,7 @@ def build_figure(plan: Plan, *, dpi: int = 110, max_columns: int = MAX_COLUMNS) 
             if code == Reason.COLLISION:  # the search checks lazily: only near the plan
                 label = f"collision near the plan ({_share(counts[code], counts.sum())}; rest unchecked)"
             handles.append(Patch(facecolor=_hex(REASON_COLOURS[name]), edgecolor="0.3", label=label))
-    no_data = int(np.count_nonzero(~np.isfinite(plan.map_kappa) & (plan.map_reason == Reason.FEASIBLE)))
+    no_data = gmap.not_evaluated
     if no_data:
         handles.append(Patch(facecolor=_hex(NO_DATA_COLOUR), edgecolor="0.3",
                              label=f"not evaluated ({_share(no_data, counts.sum())})"))

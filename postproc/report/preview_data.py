@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from postproc.report.plot import reduce_map
+from postproc.optimise.maps import DISPLAY_COLUMNS, reduce_map
 from postproc.report.preview_shapes import Solid, kinematic_solids, robot_scale, spindle_solids
 from postproc.report.summary import summarise_kappa, summary_scope
 from postproc.robot.links import link_frames
@@ -32,8 +32,9 @@ I64 = NDArray[np.int64]
 
 #: Most points the slider stops at (each carries two poses of the robot).
 MAX_SHOWN = 2000
-#: The γ map's resolution on the page (worst value per cell, as in the PNG).
-MAP_COLUMNS, MAP_ROWS = 400, 180
+#: The γ map's resolution on the page (worst value per cell, as in the PNG; the columns are one of
+#: the map's ``DISPLAY_COLUMNS``, so a binned map shows exactly as the whole map would).
+MAP_COLUMNS, MAP_ROWS = DISPLAY_COLUMNS[1], 180
 #: The baseline drawn as a ghost robot: minimum joint motion, what RoboDK-style planners do.
 GHOST = "min_motion"
 #: CL lines are shown up to this many characters.
@@ -218,7 +219,7 @@ def preview_data(
     ghost_gamma = np.asarray(ghost.gamma, dtype=np.float64) if ghost is not None else nan_q[:, 0]
     ghost_kappa = np.asarray(ghost.kappa, dtype=np.float64) if ghost is not None else nan_q[:, 0]
     q = np.asarray(plan.q, dtype=np.float64)
-    kappa_map, reason_map, pe, ge = reduce_map(plan.map_kappa, plan.map_reason, MAP_COLUMNS, MAP_ROWS)
+    kappa_map, reason_map, pe, ge = reduce_map(plan.gamma_map, MAP_COLUMNS, MAP_ROWS)
     grid = np.asarray(plan.gamma_grid, dtype=np.float64)
     step = float(np.median(np.diff(grid))) if grid.shape[0] > 1 else 2 * np.pi
     gamma_edges = grid[0] - step / 2 + step * ge.astype(np.float64)

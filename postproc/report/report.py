@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from postproc.cl.toolpath import MOTION_KINDS, RAPID_KINDS, ToolPath
-from postproc.optimise.plan import REASONS, Plan, Reason
+from postproc.optimise.plan import REASONS, Plan
 from postproc.report.atomic import write_bytes_atomic
 from postproc.report.summary import KappaSummary, plan_summaries
 
@@ -230,18 +230,12 @@ def _segments(plan: Plan) -> list[dict[str, Any]]:
 
 
 def infeasible_points(plan: Plan) -> list[dict[str, Any]]:
-    """The points whose every γ cell of the map is infeasible, with the reasons by number of cells."""
-    reason = np.asarray(plan.map_reason)
-    if reason.size == 0:
-        return []
-    rows = np.flatnonzero(np.all(reason != Reason.FEASIBLE, axis=1))
-    if rows.size == 0:
-        return []
-    sub = reason[rows]  # (K, M)
-    counts = np.stack([(sub == c).sum(axis=1) for c in range(len(REASONS))], axis=1)  # (K, R)
-    m = reason.shape[1]
+    """The points whose every γ cell of the map is infeasible, with the reasons by number of cells
+    (exact for a map of any length: the map keeps these points' counts, ``GammaMap.infeasible``)."""
+    gmap = plan.gamma_map
+    m = gmap.kappa.shape[1]
     out = []
-    for r, row in zip(rows.tolist(), counts, strict=True):
+    for r, row in zip(gmap.infeasible.tolist(), gmap.infeasible_counts, strict=True):
         cells = {REASONS[c]: int(row[c]) for c in np.argsort(-row, kind="stable") if c and row[c]}
         names = list(cells)
         if len(names) == 1:
@@ -320,7 +314,7 @@ def build_report(
     scope, s_plan, s_base = plan_summaries(plan)
     op_counts = np.bincount(np.asarray(tp.op, dtype=np.int64), minlength=len(tp.operations)) if n else None
     infeasible = infeasible_points(plan)
-    map_counts = np.bincount(np.asarray(plan.map_reason, dtype=np.uint8).ravel(), minlength=len(REASONS))
+    map_counts = plan.gamma_map.counts  # every (point, γ) cell, also of a binned map
 
     return {
         "schema": SCHEMA_ID,
