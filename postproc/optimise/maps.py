@@ -152,8 +152,10 @@ def _build(n: int, m: int, chunks: Iterable[tuple[int, F32, U8]]) -> GammaMap:
     done = 0
     for a, kc, rc in chunks:
         z = a + kc.shape[0]
-        if a != done or rc.shape != kc.shape or np.any(rc >= len(REASONS)):
-            raise ValueError(f"map chunk at point {a}: expected point {done} and codes 0..{len(REASONS) - 1}")
+        if a != done or rc.shape != kc.shape or kc.shape[1:] != (m,):
+            raise ValueError(f"map chunk of points {a}..{z - 1}: expected point {done} on, {m} γ values")
+        if np.any(rc >= len(REASONS)):
+            raise ValueError(f"map reason of points {a}..{z - 1} holds codes outside 0..{len(REASONS) - 1}")
         done = z
         counts += np.bincount(rc.ravel(), minlength=len(REASONS))
         finite = np.isfinite(kc)
