@@ -3,9 +3,10 @@ the γ map's rows of the plan's branch and the baselines' programmes, so that ea
 candidates are read once (a ``WindowedStore`` evaluates each segment once here, on the worker
 threads, instead of once for the map and once more for the baselines).
 
-``last_pass(problem, store, choice, final) -> LastPass``: the map (κ and reason codes of the
-plan's branch, "joint step" where a pose is feasible but not reachable along the final paths) and
-the ``Baseline`` of each of ``baselines.NAMES``."""
+``last_pass(problem, store, choice, final) -> LastPass``: the γ map (``maps.GammaMap``, folded
+chunk by chunk as the segments arrive: κ and reason codes of the plan's branch, "joint step"
+where a pose is feasible but not reachable along the final paths) and the ``Baseline`` of each
+of ``baselines.NAMES``."""
 
 from __future__ import annotations
 
@@ -19,8 +20,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from postproc.optimise import baselines as base_mod
+from postproc.optimise import maps
 from postproc.optimise.choose import Choice, FinalPaths
-from postproc.optimise.plan import Baseline, Reason
+from postproc.optimise.plan import Baseline, GammaMap, Reason
 from postproc.optimise.problem import Problem, Progress, Timings, report
 from postproc.optimise.store import CandidateStore
 
@@ -31,11 +33,9 @@ I64 = NDArray[np.int64]
 
 @dataclass(frozen=True)
 class LastPass:
-    """``map_kappa (N, M)`` float32 N/µm and ``map_reason (N, M)`` uint8 of the plan's branch of
-    each point, and the baselines by name."""
+    """The γ map of the plan's branch of each point, and the baselines by name."""
 
-    map_kappa: F32
-    map_reason: U8
+    gamma_map: GammaMap
     baselines: dict[str, Baseline]
 
 
@@ -69,8 +69,6 @@ def last_pass(
     segs, br = choice.segs, choice.branch
     n, M = problem.n, problem.M
     paths = {name: np.full(n, -1, dtype=np.int64) for name in base_mod.NAMES}
-    map_kappa = np.empty((n, M), dtype=np.float32)
-    map_reason = np.empty((n, M), dtype=np.uint8)
 
     def one(si: int) -> _Segment:
         lo, hi = segs[si]
@@ -85,18 +83,20 @@ def last_pass(
         step = (rea == Reason.FEASIBLE) & ~final.reach_rows(a, hi)
         return _Segment(lo, a, hi, got, kap, np.where(step, np.uint8(Reason.JOINT_STEP), rea))
 
-    with ThreadPoolExecutor(max_workers=problem.threads) as pool:
+    def chunks(pool: ThreadPoolExecutor) -> Iterator[tuple[int, F32, U8]]:
         for done, seg in enumerate(_in_order(pool, one, range(len(segs)), ahead=problem.threads + 1)):
             o = seg.a - seg.lo
             for name, pth in zip(base_mod.NAMES, seg.paths, strict=True):
                 paths[name][seg.a : seg.hi] = pth[o:]
-            map_kappa[seg.a : seg.hi] = seg.kappa
-            map_reason[seg.a : seg.hi] = seg.reason
             report(progress, "baselines", done + 1, len(segs))
+            yield seg.a, seg.kappa, seg.reason
+
+    with ThreadPoolExecutor(max_workers=problem.threads) as pool:
+        gmap = maps.map_of_chunks(n, M, chunks(pool))
     bases = base_mod.from_paths(problem, paths, plan_branch)
     if timings is not None:
         timings.tick("baselines", t0)
-    return LastPass(map_kappa=map_kappa, map_reason=map_reason, baselines=bases)
+    return LastPass(gamma_map=gmap, baselines=bases)
 
 
 def _in_order(

@@ -176,7 +176,7 @@ def finish(
     last = last_pass(
         problem, store, choice, motion.final, plan.branch.astype("int64"), timings=timings, progress=progress
     )
-    plan = dataclasses.replace(plan, map_kappa=last.map_kappa, map_reason=last.map_reason)
+    plan = dataclasses.replace(plan, gamma_map=last.gamma_map)
     t0 = time.perf_counter()
     # the whole program, once (after the last pass: its move table and the pass's windows are
     # not held at the same time)
