@@ -18,10 +18,11 @@ from postproc.collision.setup import CollisionSetup, Obstacle
 from postproc.errors import PlacementError, UnreachableError
 from postproc.optimise.problem import build_problem
 from postproc.optimise.search import optimise
-from postproc.place import coarse, evaluate, space
+from postproc.place import coarse, evaluate
 from postproc.place.figures import plan_figures
 from postproc.place.search import Settings, place
 from postproc.robot.cell import load_cell
+from postproc.robot.placement import PlacementSpace
 
 ROOT = Path(__file__).resolve().parents[1]
 FAST = Settings(draws=512, evaluations=24, starts=2, local_evaluations=16, tries=2, top=3)
@@ -109,7 +110,7 @@ def test_an_infeasible_placement_is_graded_towards_feasibility(toolpath, cell) -
 
 
 def test_no_placement_within_too_far_bounds_is_refused_naming_the_bound(toolpath, cell) -> None:  # type: ignore[no-untyped-def]
-    far = dataclasses.replace(cell, placement=space.PlacementSpace(x=(3.4, 4.0), y=(-0.5, 0.5), z=(0.3, 0.3)))
+    far = dataclasses.replace(cell, placement=PlacementSpace(x=(3.4, 4.0), y=(-0.5, 0.5), z=(0.3, 0.3)))
     with pytest.raises(PlacementError) as info:
         place(toolpath, far, settings=FAST)
     msg = str(info.value)

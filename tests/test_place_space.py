@@ -14,6 +14,7 @@ from postproc.errors import CellError
 from postproc.place import space
 from postproc.place.evaluate import keepout_default
 from postproc.robot.cell import abc_to_matrix, load_cell
+from postproc.robot.placement import PlacementSpace
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -106,7 +107,7 @@ def test_the_keepout_default_is_the_robot_base_footprint() -> None:
 
 def test_the_pose_turns_the_cells_orientation_about_the_vertical_then_moves_it() -> None:
     R_cell = abc_to_matrix(0.0, 0.0, 180.0)  # a part frame upside down (NX MCS with z down)
-    b = space.resolve(space.PlacementSpace(), R_cell, 3.0, (-2.0, 4.0), 0.5, 0.9)
+    b = space.resolve(PlacementSpace(), R_cell, 3.0, (-2.0, 4.0), 0.5, 0.9)
     v = np.array([1.2, -0.3, 0.4, np.deg2rad(30.0), 0.0, 0.0])
     T = space.pose(b, v)
     assert T[:3, 3].tolist() == pytest.approx([1.2, -0.3, 0.4])
@@ -114,7 +115,7 @@ def test_the_pose_turns_the_cells_orientation_about_the_vertical_then_moves_it()
 
 
 def test_a_table_height_puts_the_lowest_corner_of_the_part_on_it() -> None:
-    b = space.resolve(space.PlacementSpace(table_height=0.3), np.eye(3), 3.0, (-2.0, 4.0), 0.5, 0.9)
+    b = space.resolve(PlacementSpace(table_height=0.3), np.eye(3), 3.0, (-2.0, 4.0), 0.5, 0.9)
     feet = np.array([[0.0, 0.0, -0.25], [0.2, 0.1, 0.0], [0.1, 0.3, 0.05]])  # part frame
     v = np.array([1.2, 0.0, 0.0, 0.0, np.deg2rad(20.0), 0.0])  # tilted about x
     T = space.pose(b, v, feet)

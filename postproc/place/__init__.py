@@ -7,7 +7,6 @@ the bounds, the collision models), ``search.global_stage`` (a seeded Sobol desig
 ``local.local_stage`` (a compass search from the best few), ``search.front_stage`` (equivalent
 placements turned to the front of the robot), ``search.final_stage`` (full ``optimise`` runs).
 ``coarse`` is the only module that calls into the optimiser's internals; ``cli`` is the command,
-``cellfile`` and ``report`` its outputs.  ``postproc.place.space`` reads the
-cell's ``[placement]`` table and is imported by the cell loader, so this package's ``__init__``
-imports nothing else.
+``cellfile`` and ``report`` its outputs.  The cell's ``[placement]`` table is read with the
+rest of the cell (``postproc.robot.placement``); ``space`` turns it into the search's bounds.
 """

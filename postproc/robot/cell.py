@@ -20,7 +20,7 @@ unknown key is an error naming it. The keys (all documented in ``samples/cells/k
                   retract_mm, retract_max_mm, spindle_from_mm, spindle_to_mm, spindle_radius_mm
     [home]        axes_deg (optional)                                 -> program start and end
     [tool_change] axes_deg (optional)                                 -> tool-change position
-    [placement]   where ``postproc place`` may put the part (``postproc.place.space``)
+    [placement]   where ``postproc place`` may put the part (``postproc.robot.placement``)
 
 Orientations are KUKA A, B, C in degrees (intrinsic Z-Y'-X'': ``R = Rz(A) Ry(B) Rx(C)``) or a unit
 quaternion ``[w, x, y, z]`` (scalar first, as RAPID writes it). Positions are mm.
@@ -43,11 +43,11 @@ from numpy.typing import NDArray
 
 from postproc.collision.setup import TOOL_KEYS, read_collision
 from postproc.errors import CellError, PostprocWarning, RobotModelError
-from postproc.place.space import read_placement
 from postproc.robot.cell_values import Reader, abc_to_matrix, quaternion_to_matrix, read_toml, show
 from postproc.robot.clearance import CLEARANCE_KEYS, POSITION_KEYS, clearance_from_tables
 from postproc.robot.library import BUILTIN_ROBOTS, load_robot
 from postproc.robot.model import INDICES, OBJECTIVES, Cell, Constraints, IndexParams, Robot
+from postproc.robot.placement import read_placement
 
 __all__ = [
     "abc_to_matrix",
@@ -101,7 +101,7 @@ _SCHEMA: dict[str, set[str] | None] = {
     "clearance": CLEARANCE_KEYS,
     "home": POSITION_KEYS,
     "tool_change": POSITION_KEYS,
-    "placement": None,  # checked by postproc.place.space
+    "placement": None,  # checked by postproc.robot.placement
 }
 _IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}")
 

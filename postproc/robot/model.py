@@ -19,8 +19,8 @@ from postproc.robot.clearance import ClearanceSpec
 
 if TYPE_CHECKING:
     from postproc.collision.setup import CollisionSetup
-    from postproc.place.space import PlacementSpace
     from postproc.robot.capsules import LinkCapsules
+    from postproc.robot.placement import PlacementSpace
 
 VENDORS = ("kuka", "abb", "generic")
 #: The stiffness indices a cell or ``--index`` may choose (``IndexParams.index``); their formulas
