@@ -87,7 +87,7 @@ def test_a_cell_gamma_step_below_the_bound_names_the_key(
 def test_a_run_that_would_not_fit_in_memory_is_refused_before_it_allocates(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
-    monkeypatch.setattr(search, "memory_limit", lambda: 2 << 30)  # a 2.5 GiB machine
+    monkeypatch.setattr(search, "memory_limit", lambda: 1 << 30)  # a 1.25 GiB machine
 
     def no_store(*args: object, **kwargs: object) -> None:
         raise AssertionError("the candidate store was allocated")
@@ -100,7 +100,7 @@ def test_a_run_that_would_not_fit_in_memory_is_refused_before_it_allocates(
     assert code == 1
     msg = one_message(err)
     assert "10546 CL points on a γ grid of 7200 values (0.05°) need about" in msg
-    assert "more than the run's memory budget of 2.0 GiB" in msg
+    assert "more than the run's memory budget of 1.0 GiB" in msg
     assert "use a coarser γ step (--gamma-step or the cell's optimiser.gamma_step_deg)" in msg
 
 
@@ -111,9 +111,9 @@ def test_a_long_path_of_short_segments_is_refused_as_a_whole() -> None:
 
     from postproc.optimise.problem import check_memory
 
-    tp = _bench().make_path(20000)  # 40 passes of 500 points, a rapid before each
+    tp = _bench().make_path(40000)  # 57 passes of 702 points, a rapid before each
     with pytest.raises(ResourceError, match=(
-        r"generated-20000: 20000 CL points on a γ grid of 7200 values \(0.05°\) need about [0-9.]+ GiB, "
+        r"generated-40000: 40000 CL points on a γ grid of 7200 values \(0.05°\) need about [0-9.]+ GiB, "
         r"more than the run's memory budget of 2.0 GiB: use a coarser γ step"
     )):
         check_memory(tp, 7200, np.uint64, True, 2, 2 << 30)
@@ -156,10 +156,77 @@ def _bench():  # the benchmark's path generator
 def test_the_memory_estimate_follows_the_store() -> None:
     import numpy as np
 
-    from postproc.optimise.store import BASE_BYTES, estimate_bytes
+    from postproc.optimise import store
 
-    per_cell = (estimate_bytes(1000, 360, np.uint16, True) - BASE_BYTES) / (1000 * 360)
-    assert per_cell == 8 + 16 + 4 * 2 + 16  # reasons, κ of 4 arms, 4 shared masks, the rest
+    n, M = 1000, 360
+    fixed = store.BASE_BYTES + n * store.POINT_BYTES
+    per_cell = (store.estimate_bytes(n, M, np.uint16, True, map_rows=n) - fixed) / (n * M)
+    # reasons, κ of 4 arms, 4 shared masks, the programme's and baselines' rest, the γ map
+    assert per_cell == 8 + 16 + 4 * 2 + store.OTHER_BYTES_PER_CELL + store.MAP_BYTES_PER_CELL
+
+
+def test_a_windowed_run_grows_with_the_path_by_its_per_point_arrays_only() -> None:
+    """Paths of any length: beyond the γ map's bounded rows, a windowed run's estimate grows by
+    the whole-path arrays (a few bits per point and γ, ``POINT_BYTES`` per point), its windows
+    and segments stay the same."""
+    import numpy as np
+
+    from postproc.optimise import store
+    from postproc.optimise.maps import MAP_ROWS
+
+    n, M = 4 * MAP_ROWS, 360
+
+    def est(k: int) -> int:
+        return store.estimate_bytes(
+            k, M, np.uint16, True, longest=3000, threads=2, windows=True, map_rows=MAP_ROWS
+        )
+
+    assert est(2 * n) - est(n) == n * (M * store.OTHER_BYTES_PER_CELL_WINDOWED + store.POINT_BYTES)
+    # the bench's 1M points at 1° (segments of 3 465 points) within 2 GiB
+    assert est(1_000_000) < 2 << 30
+
+
+def test_a_segment_merged_by_the_safe_motion_stage_beyond_the_budget_is_refused_before_it_is_read(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The problem stage refuses a path whose own segments do not fit; keeping γ continuous through
+    reconfiguration points merges segments, and one longer than the budget allows is refused by
+    ``choose`` with the points, the lines and the reconfigurations merged, before its candidates
+    are read."""
+    import dataclasses
+
+    from conftest import make_cell
+
+    from postproc.optimise import choose
+    from postproc.optimise.evaluate import evaluate
+    from postproc.optimise.problem import build_problem
+    from postproc.optimise.store import CandidateStore
+
+    tp = _bench().make_path(2000)  # 12 passes of 167 points, each after a rapid: soft segments
+    problem = build_problem(tp, make_cell(), memory_bytes=2 << 30)
+    assert problem.max_segment is not None and problem.max_segment > 167
+    store = evaluate(problem)
+    choose.choose(problem, store, problem.segments())  # every segment within the limit
+    small = dataclasses.replace(problem, max_segment=400)
+
+    def no_read(*args: object, **kwargs: object) -> None:
+        raise AssertionError("the merged segment was read")
+
+    monkeypatch.setattr(CandidateStore, "window", no_read)
+    with pytest.raises(ResourceError) as err:
+        choose.choose(small, store, small.segments(soft=[]))
+    msg = str(err.value)
+    assert msg.startswith(
+        "generated-2000: the segment of CL points 1..2000 (lines 1..2000: 2000 motions: the segments "
+        "around the reconfiguration points "
+    )
+    assert "merged, as no safe reorientation was found there) needs about " in msg
+    assert "more than the run's memory budget of 2.0 GiB: add a retract" in msg
+
+
+def test_an_oversized_gamma_grid_is_still_refused_by_the_estimate() -> None:
+    import numpy as np
+
     with pytest.raises(ResourceError):
         cell_path = default_cell_path("kuka")
         from postproc.robot.cell import load_cell

@@ -221,8 +221,13 @@ def moves(plan: Plan) -> MoveTable:
         pos_add = before + np.searchsorted(before, before, side="left") + step
 
     joint = np.zeros(K_, dtype=bool)
-    q_end = np.zeros((K_, 6))
-    T_end = np.zeros((K_, 4, 4))
+    # a move starts where the one before ends: start and end are two views of one array each
+    # (row 0: the unknown start of the first move)
+    q_all = np.zeros((K_ + 1, 6))
+    T_all = np.zeros((K_ + 1, 4, 4))
+    q_all[0], T_all[0] = np.nan, np.nan
+    q_start, q_end = q_all[:-1], q_all[1:]
+    T_start, T_end = T_all[:-1], T_all[1:]
     speed = np.full(K_, np.nan)
     cl = np.full(K_, -1, dtype=np.int64)
     point = np.zeros(K_, dtype=np.int64)
@@ -258,10 +263,6 @@ def moves(plan: Plan) -> MoveTable:
     # a joint move ends where its axis values put the tool, whatever its Cartesian twin says
     if joint.any():
         T_end[joint] = kinematics.fk(cell.robot, q_end[joint]) @ cell.flange_T_tcp
-    q_start = np.full((K_, 6), np.nan)
-    T_start = np.full((K_, 4, 4), np.nan)
-    q_start[1:] = q_end[:-1]
-    T_start[1:] = T_end[:-1]
 
     # the path each move keeps
     p_cl = T_cl[:, :3, 3]  # (N, 3) CL points in the base frame (the toolpath's own xyz)

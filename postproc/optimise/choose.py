@@ -19,10 +19,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from postproc.errors import InfeasiblePoint, UnreachableError
-from postproc.optimise import dp, failure, turns
-from postproc.optimise.problem import Problem, Progress, Timings, report
-from postproc.optimise.store import CandidateStore
+from postproc.errors import InfeasiblePoint, ResourceError, UnreachableError
+from postproc.optimise import dp, failure, maps, turns
+from postproc.optimise.problem import Problem, Progress, Timings, report, segment_message
+from postproc.optimise.store import CandidateStore, segment_run_bytes
 
 PENALTY = 1e-4  # |Δγ| penalty per grid step, as a fraction of the median feasible κ
 
@@ -32,8 +32,9 @@ PENALTY = 1e-4  # |Δγ| penalty per grid step, as a fraction of the median feas
 SOLVE_CELLS = 1 << 23
 
 
-#: one programme's result: value, γ path ``(L,)`` and packed reach (``sum`` only)
-Result = tuple[float, NDArray[np.int64] | None, NDArray[np.uint8] | None]
+#: one programme's result: value, γ path ``(L,)`` (grid indices, int16 on grids below 32 768
+#: values) and packed reach (``sum`` only)
+Result = tuple[float, NDArray[np.signedinteger] | None, NDArray[np.uint8] | None]
 #: programme results by ``(lo, hi, branch)``; under branch −1 the segment's live branches (those
 #: with a feasible candidate on it: ``CandidateStore.alive_in``) as ``(0.0, None, live (8,) uint8)``
 Solved = dict[tuple[int, int, int], Result]
@@ -59,7 +60,7 @@ class Choice:
     branch: NDArray[np.int64]
     tau: float | None
     penalty: float
-    paths: Mapping[tuple[int, int], NDArray[np.int64]]
+    paths: Mapping[tuple[int, int], NDArray[np.signedinteger]]
     reach: Mapping[tuple[int, int], NDArray[np.uint8]]
 
 
@@ -104,10 +105,15 @@ def choose(
     S_ = len(segs)
     values = np.full((8, S_), -np.inf)
     bott = np.full((8, S_), -np.inf)
-    paths: dict[tuple[int, int], NDArray[np.int64]] = {}
+    paths: dict[tuple[int, int], NDArray[np.signedinteger]] = {}
     reaches: dict[tuple[int, int], NDArray[np.uint8]] = {}
 
     memo: Solved = {} if solved is None else solved
+    # results of segments that are not among these any more (the rounds only merge segments:
+    # those never come back) are dropped, so that the packed reach kept does not grow with them
+    keep = set(segs)
+    for key in [key for key in memo if (key[0], key[1]) not in keep]:
+        del memo[key]
     def solve(part: list[int]) -> tuple[Jobs, dict[tuple[int, int], int], list[Result], Solved]:
         # segment by segment (each segment's candidates read once: a windowed store evaluates
         # them again), the programmes in batches of at most SOLVE_CELLS (point, γ) cells: the
@@ -128,7 +134,11 @@ def choose(
             for job, (v, pth, rch) in zip(
                 todo, dp.solve_many(data, problem.D, penalty, problem.objective), strict=True
             ):
-                new[job] = (v, pth, None if rch is None else np.packbits(rch, axis=1))
+                # kept small while the rounds run: the grid index as int16, the reach as bits
+                small: NDArray[np.signedinteger] | None = None
+                if pth is not None:
+                    small = pth.astype(np.int16) if problem.M < 1 << 15 else pth
+                new[job] = (v, small, None if rch is None else np.packbits(rch, axis=1))
             todo.clear()
             data.clear()
             cells = 0
@@ -180,6 +190,7 @@ def choose(
         results = [new[job] if job in new else memo[(*segs[job[0]], job[1])] for job in uniq_jobs]
         return uniq_jobs, twins, results, lives
 
+    refuse_long_segments(problem, segs, memo)
     report(progress, "optimise", 0, S_)
     # split the segments over the worker threads (balanced by points)
     threads = problem.threads
@@ -253,6 +264,28 @@ def choose(
     tau = float(bott[br, np.arange(S_)].min()) if problem.objective == "maxmin" else None
     timings.tick("dp", t0)
     return Choice(segs=tuple(segs), branch=br, tau=tau, penalty=penalty, paths=paths, reach=reaches)
+
+
+def refuse_long_segments(problem: Problem, segs: list[tuple[int, int]], solved: Solved) -> None:
+    """Raise ``ResourceError`` for a segment not solved yet that is longer than the memory budget
+    allows (``Problem.max_segment``): the safe-motion stage makes one by keeping γ continuous
+    through reconfiguration points (it merges their segments); the problem stage refused every
+    longer segment of the path itself already."""
+    limit = problem.max_segment
+    if limit is None or problem.memory_bytes is None:
+        return
+    for lo, hi in segs:
+        if hi - lo <= limit or (lo, hi, -1) in solved:
+            continue
+        cand = problem.candidates
+        kept = cand[(cand > lo) & (cand < hi - 1)].tolist()
+        need = segment_run_bytes(
+            problem.n, problem.M, problem.mask_dtype, problem.share_masks, hi - lo, problem.threads,
+            problem.windowed, map_rows=maps.MAP_ROWS,
+        )
+        raise ResourceError(
+            segment_message(problem.toolpath, lo, hi, need, problem.M, problem.memory_bytes, kept)
+        )
 
 
 def final_paths(problem: Problem, store: CandidateStore, choice: Choice) -> FinalPaths:

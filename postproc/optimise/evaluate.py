@@ -146,7 +146,7 @@ class WindowedStore(CandidateStore):
                 ak = res.arm_kappa[a]
                 if not (feasible[2 * a] or feasible[2 * a + 1]) or np.isnan(ak).all():
                     continue
-                self._sample[a].append(np.asarray(ak, dtype=np.float32))
+                self._sample[a].append(np.array(ak, dtype=np.float32))  # a copy: not the block
 
     def sample_points(self) -> NDArray[np.int64]:
         """The CL points of the whole store's κ sample (``CandidateStore.kappa_scale``)."""

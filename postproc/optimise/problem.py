@@ -24,8 +24,14 @@ from postproc.cl.toolpath import ToolPath
 from postproc.errors import CellError, ResourceError
 from postproc.motion import keepout as keepout_mod
 from postproc.motion.keepout import KeepOut
-from postproc.optimise import dp, frames, kernel, transitions
-from postproc.optimise.store import BASE_BYTES, estimate_bytes, segment_bytes, windowed
+from postproc.optimise import dp, frames, kernel, maps, transitions
+from postproc.optimise.store import (
+    WINDOWED_BASE_BYTES,
+    estimate_bytes,
+    longest_segment,
+    segment_bytes,
+    windowed,
+)
 from postproc.robot.model import OBJECTIVES, Cell
 
 F64 = NDArray[np.float64]
@@ -109,6 +115,12 @@ class Problem:
     #: the candidates are kept in windows (``evaluate.WindowedStore``), not whole: the whole store
     #: would not fit the memory budget (``store.windowed``)
     windowed: bool = False
+    #: the most points a segment of the programme may have within the memory budget
+    #: (``store.longest_segment``; None: no budget): ``choose`` refuses a longer one, which the
+    #: safe-motion stage makes by merging segments, before reading it
+    max_segment: int | None = None
+    #: the run's memory budget (bytes; None: none), for that message
+    memory_bytes: int | None = None
 
     @property
     def n(self) -> int:
@@ -249,43 +261,69 @@ def check_memory(
     share: bool,
     threads: int,
     memory_bytes: int | None,
-) -> bool:
-    """Whether the run keeps its candidates in windows (``store.windowed``); refuses, before
-    anything is allocated, a run whose memory estimate (``store.estimate_bytes``) exceeds the
-    budget ``memory_bytes`` (None: no budget): a single segment too long for it is named with its
-    CL points and lines; else the whole run with its size and what to change."""
+) -> tuple[bool, int | None]:
+    """Whether the run keeps its candidates in windows (``store.windowed``), and the most points
+    a segment of the programme may have within the budget (``store.longest_segment``; None: no
+    budget); refuses, before anything is allocated, a run whose memory estimate
+    (``store.estimate_bytes``) exceeds the budget ``memory_bytes`` (None: no budget): a single
+    segment too long for it is named with its CL points and lines; else the whole run with its
+    size and what to change."""
     n = len(toolpath)
-    win = windowed(n, M, mask_dtype, share, memory_bytes)
+    rows = maps.MAP_ROWS
+    win = windowed(n, M, mask_dtype, share, memory_bytes, map_rows=rows)
     if memory_bytes is None:
-        return win
+        return win, None
     # the programme's segments (the points between hard breaks, cut at the reconfiguration points)
     cand = frames.reconfiguration_candidates(toolpath).tolist()
     ranges = frames.dp_ranges(frames.segments(toolpath), cand)
     sizes = [hi - lo for lo, hi in ranges] or [0]
     longest = max(sizes)
-    budget = f"the run's memory budget of {memory_bytes / 2**30:.1f} GiB"
-    grid = f"a γ grid of {M} values ({360 / M:g}°)"
     if win:
-        one = BASE_BYTES + segment_bytes(longest, M, mask_dtype, share)
+        one = WINDOWED_BASE_BYTES + segment_bytes(longest, M, mask_dtype, share)
         if one > memory_bytes:
             lo, hi = ranges[sizes.index(longest)]
-            hi -= 1
-            lines = toolpath.line
-            raise ResourceError(
-                f"{toolpath.source}: the segment of CL points {lo + 1}..{hi + 1} (lines "
-                f"{int(lines[lo])}..{int(lines[hi])}: {longest} motions without a retract) needs about "
-                f"{one / 2**30:.1f} GiB on {grid}, more than {budget}: add a retract (a rapid move "
-                "clear of the part) in the CAM program, split the CL file there, or use a coarser "
-                "γ step (--gamma-step or the cell's optimiser.gamma_step_deg)"
-            )
-    need = estimate_bytes(n, M, mask_dtype, share, longest=longest, threads=threads, windows=win)
+            raise ResourceError(segment_message(toolpath, lo, hi, one, M, memory_bytes))
+    need = estimate_bytes(
+        n, M, mask_dtype, share, longest=longest, threads=threads, windows=win, map_rows=rows
+    )
     if need > memory_bytes:
         raise ResourceError(
-            f"{toolpath.source}: {n} CL points on {grid} need about {need / 2**30:.1f} GiB, more "
-            f"than {budget}: use a coarser γ step (--gamma-step or the cell's "
+            f"{toolpath.source}: {n} CL points on {_grid(M)} need about {need / 2**30:.1f} GiB, more "
+            f"than {_budget(memory_bytes)}: use a coarser γ step (--gamma-step or the cell's "
             "optimiser.gamma_step_deg) or split the CL file"
         )
-    return win
+    return win, longest_segment(memory_bytes, n, M, mask_dtype, share, threads, win, map_rows=rows)
+
+
+def _grid(M: int) -> str:
+    return f"a γ grid of {M} values ({360 / M:g}°)"
+
+
+def _budget(memory_bytes: int) -> str:
+    return f"the run's memory budget of {memory_bytes / 2**30:.1f} GiB"
+
+
+def segment_message(
+    toolpath: ToolPath, lo: int, hi: int, need: int, M: int, memory_bytes: int, kept: list[int] | None = None
+) -> str:
+    """Why the programme's segment of CL points lo..hi-1 is refused (it needs ``need`` bytes, more
+    than the budget); ``kept``: the reconfiguration points inside it that the safe-motion stage had
+    to keep continuous (the segment is theirs merged)."""
+    lines = toolpath.line
+    what = f"{hi - lo} motions without a retract"
+    if kept:
+        shown = ", ".join(str(j + 1) for j in kept[:5]) + (", …" if len(kept) > 5 else "")
+        what = (
+            f"{hi - lo} motions: the segments around the reconfiguration points {shown} merged, as "
+            "no safe reorientation was found there"
+        )
+    return (
+        f"{toolpath.source}: the segment of CL points {lo + 1}..{hi} (lines {int(lines[lo])}.."
+        f"{int(lines[hi - 1])}: {what}) needs about {need / 2**30:.1f} GiB on {_grid(M)}, more than "
+        f"{_budget(memory_bytes)}: add a retract (a rapid move clear of the part) in the CAM program, "
+        "split the CL file there, or use a coarser γ step (--gamma-step or the cell's "
+        "optimiser.gamma_step_deg)"
+    )
 
 
 def build_problem(
@@ -316,7 +354,7 @@ def build_problem(
     M = grid.size
     D = dp.band(cell.constraints.dgamma_max, 2 * np.pi / M)
     share = bool(kp.wide[3] and kp.wide[5])
-    win = check_memory(toolpath, M, dp.mask_dtype(D), share, threads, memory_bytes)
+    win, max_segment = check_memory(toolpath, M, dp.mask_dtype(D), share, threads, memory_bytes)
     warnings: list[str] = []
     if abs(2 * np.pi / M - step) > 1e-9:
         warnings.append(
@@ -375,6 +413,8 @@ def build_problem(
         block=max(1, BLOCK_POSES // M),
         warnings=tuple(warnings),
         windowed=win,
+        max_segment=max_segment,
+        memory_bytes=memory_bytes,
     )
     if timings is not None:
         timings.tick("frames", t0)

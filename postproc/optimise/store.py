@@ -23,9 +23,15 @@ F32 = NDArray[np.float32]
 
 
 Q_CACHE_BYTES = 256 << 20  # joint-value cache for the baselines (bytes)
-#: Bytes per (CL point, γ value) outside the store: the plan's γ map (float32 κ + uint8 reason),
-#: the dynamic programme's back-pointers and the baselines' work (measured on the NX sample).
-OTHER_BYTES_PER_CELL = 16
+#: Bytes per (CL point, γ value) outside the store of a run that keeps it whole: the dynamic
+#: programme's back-pointers, the reachable γ and the baselines' work (measured on the NX sample).
+OTHER_BYTES_PER_CELL = 11
+#: Bytes per row and γ value of the plan's γ map (float32 κ + uint8 reason; ``maps.MAP_ROWS`` rows
+#: at most, ``map_rows``).
+MAP_BYTES_PER_CELL = 5
+#: Bytes per CL point of the whole-path arrays of any run (the problem's frames and limits, the
+#: plan, its rows and baselines, the motion checker's move table; measured, see WINDOWED below).
+POINT_BYTES = 1000
 #: Fixed memory of a run besides the per-point arrays (interpreter, libraries, caches, blocks).
 BASE_BYTES = (400 << 20) + Q_CACHE_BYTES
 
@@ -33,14 +39,19 @@ BASE_BYTES = (400 << 20) + Q_CACHE_BYTES
 #: A run whose whole-path ``CandidateStore`` would exceed this many bytes (or whose whole-store
 #: estimate exceeds the memory budget) is evaluated window by window (``evaluate.WindowedStore``).
 WHOLE_STORE_BYTES = 8 << 30
-#: Bytes of evaluated windows a ``WindowedStore`` keeps (least recently used dropped first).
-WINDOW_CACHE_BYTES = 384 << 20
-#: Bytes per (CL point, γ value) outside the windows of a windowed run: the γ map, the reachable γ,
-#: the packed reach of the solved segments and the later stages' per-point work (measured: 1833 MiB
-#: peak at 100k points, 1°, ``bench_optimise.py --scale 100000 --budget-gib 2``).
-OTHER_BYTES_PER_CELL_WINDOWED = 22
-#: Working memory of the programme per (point, γ) cell of the segment being solved.
-DP_BYTES_PER_CELL = 16
+#: Bytes of evaluated windows a ``WindowedStore`` keeps (least recently used dropped first); the
+#: stages that read every segment (``choose``, ``lastpass``) read each window once, uncached.
+WINDOW_CACHE_BYTES = 64 << 20
+#: Bytes per (CL point, γ value) outside the windows of a windowed run: the reachable γ of the
+#: final paths and of every solved (segment, branch), one bit each (measured: ``bench_optimise.py
+#: --scale 100000,200000 --budget-gib 2``, see docs/method.md §5.5).
+OTHER_BYTES_PER_CELL_WINDOWED = 1
+#: Working memory per (point, γ) cell of a segment being read, beyond its candidates: the
+#: programme's (κ copies, padded batch, back-pointers, reach: 16 bytes) or the last pass's (the
+#: window's joint values of one arm 24, the map's rows of the segment 6).
+SEGMENT_BYTES_PER_CELL = 32
+#: the window store of a windowed run keeps no joint-value cache of its own (the windows do)
+WINDOWED_BASE_BYTES = 400 << 20
 
 
 def store_bytes(n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool) -> int:
@@ -51,20 +62,26 @@ def store_bytes(n: int, M: int, mask_dtype: type[np.unsignedinteger], share_mask
 
 
 def windowed(
-    n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool, memory_bytes: int | None = None
+    n: int,
+    M: int,
+    mask_dtype: type[np.unsignedinteger],
+    share_masks: bool,
+    memory_bytes: int | None = None,
+    map_rows: int | None = None,
 ) -> bool:
     """Whether a run of ``n`` points keeps its candidates in windows: when the whole store would
     exceed ``WHOLE_STORE_BYTES`` or the whole-store estimate the budget ``memory_bytes`` (else the
     store is kept whole: evaluated once, the fastest)."""
     if store_bytes(n, M, mask_dtype, share_masks) > WHOLE_STORE_BYTES:
         return True
-    return memory_bytes is not None and estimate_bytes(n, M, mask_dtype, share_masks) > memory_bytes
+    need = estimate_bytes(n, M, mask_dtype, share_masks, map_rows=map_rows)
+    return memory_bytes is not None and need > memory_bytes
 
 
 def segment_bytes(n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool) -> int:
     """Memory one worker needs for a segment of ``n`` points: its window of candidates and the
-    programme's working memory."""
-    return store_bytes(n, M, mask_dtype, share_masks) + n * M * DP_BYTES_PER_CELL
+    working memory of the stage that reads it (``SEGMENT_BYTES_PER_CELL``)."""
+    return store_bytes(n, M, mask_dtype, share_masks) + int(n) * int(M) * SEGMENT_BYTES_PER_CELL
 
 
 def estimate_bytes(
@@ -75,18 +92,44 @@ def estimate_bytes(
     longest: int | None = None,
     threads: int = 1,
     windows: bool = False,
+    map_rows: int | None = None,
 ) -> int:
     """Memory an optimisation of ``n`` points on an ``M``-value γ grid needs at most (bytes): the
-    store with every arm alive kept whole (``store_bytes``) or, with ``windows``, the window cache
-    and one segment of ``longest`` points (default ``n``) per worker thread (``segment_bytes``);
-    the rest per ``OTHER_BYTES_PER_CELL`` (``OTHER_BYTES_PER_CELL_WINDOWED``) and ``BASE_BYTES``."""
-    store = store_bytes(n, M, mask_dtype, share_masks)
-    other = OTHER_BYTES_PER_CELL
+    store with every arm alive kept whole (``store_bytes``) and ``OTHER_BYTES_PER_CELL`` or, with
+    ``windows``, the window cache, one segment of ``longest`` points (default ``n``) per worker
+    thread (``segment_bytes``) and ``OTHER_BYTES_PER_CELL_WINDOWED``; in both the γ map of
+    ``map_rows`` rows (default ``n``), ``POINT_BYTES`` per point and the fixed memory."""
+    n, M = int(n), int(M)
+    rows = n if map_rows is None else min(n, int(map_rows))
+    fixed = rows * M * MAP_BYTES_PER_CELL + n * POINT_BYTES
     if windows:
         longest = n if longest is None else longest
-        store = WINDOW_CACHE_BYTES + max(1, threads) * segment_bytes(longest, M, mask_dtype, share_masks)
-        other = OTHER_BYTES_PER_CELL_WINDOWED
-    return store + int(n) * int(M) * other + BASE_BYTES
+        work = WINDOW_CACHE_BYTES + max(1, threads) * segment_bytes(longest, M, mask_dtype, share_masks)
+        return work + n * M * OTHER_BYTES_PER_CELL_WINDOWED + fixed + WINDOWED_BASE_BYTES
+    return store_bytes(n, M, mask_dtype, share_masks) + n * M * OTHER_BYTES_PER_CELL + fixed + BASE_BYTES
+
+
+def segment_run_bytes(
+    n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool,
+    longest: int, threads: int, windows: bool, map_rows: int | None = None,
+) -> int:
+    """``estimate_bytes`` of a run whose longest programme segment has ``longest`` points (a whole
+    store's estimate plus that segment's working memory per worker thread)."""
+    if windows:
+        return estimate_bytes(n, M, mask_dtype, share_masks, longest, threads, True, map_rows)
+    whole = estimate_bytes(n, M, mask_dtype, share_masks, map_rows=map_rows)
+    return whole + max(1, threads) * int(longest) * int(M) * SEGMENT_BYTES_PER_CELL
+
+
+def longest_segment(
+    budget: int, n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool,
+    threads: int, windows: bool, map_rows: int | None = None,
+) -> int:
+    """The most points a segment of the programme may have for the run to stay within ``budget``
+    bytes (``segment_run_bytes``; 0 when even the rest does not fit)."""
+    rest = segment_run_bytes(n, M, mask_dtype, share_masks, 0, threads, windows, map_rows)
+    one = segment_run_bytes(n, M, mask_dtype, share_masks, 1, threads, windows, map_rows) - rest
+    return max(0, (budget - rest) // max(1, one))
 
 
 class CandidateStore:
