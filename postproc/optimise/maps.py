@@ -42,6 +42,9 @@ DISPLAY_COLUMNS: tuple[int, ...] = (1400, 400)
 _REASON_RANK = np.array([0, 7, 6, 5, 4, 3, 1, 2], dtype=np.uint8)
 _RANK_TO_CODE = np.argsort(_REASON_RANK).astype(np.uint8)  # rank -> code
 
+#: Bins longer than this are reduced by ``reduceat`` (one pass per position is faster below it).
+FOLD_PASSES = 64
+
 ReachRows = Callable[[int, int], NDArray[np.bool_]]
 
 
@@ -76,9 +79,30 @@ def reduce_bins(
     over the bins starting at ``starts`` (increasing, the first 0): per bin the smallest κ (NaN only
     if all are NaN) and the most severe reason (unreachable > joint limit > wrist > shoulder >
     elbow > collision > joint step), ``Reason.FEASIBLE`` only if every cell is feasible."""
-    k = np.fmin.reduceat(np.asarray(kappa, dtype=np.float32), starts, axis=axis)
-    rank = np.maximum.reduceat(_REASON_RANK[np.asarray(reason, dtype=np.uint8)], starts, axis=axis)
-    return k.astype(np.float32, copy=False), _RANK_TO_CODE[rank]
+    k = np.moveaxis(np.asarray(kappa, dtype=np.float32), axis, 0)
+    rank = _REASON_RANK[np.moveaxis(np.asarray(reason, dtype=np.uint8), axis, 0)]
+    k, rank = _fold(k, rank, np.asarray(starts, dtype=np.int64))
+    return np.moveaxis(k, 0, axis), _RANK_TO_CODE[np.moveaxis(rank, 0, axis)]
+
+
+def _fold(kappa: F32, rank: U8, starts: I64) -> tuple[F32, U8]:
+    """``reduce_bins`` along axis 0 on reason ranks: ``(B, ...)`` for the bins that start at
+    ``starts (B,)`` (the inputs themselves when every bin has one item). Short bins (the map's rows)
+    by one pass per position in a bin, ten times faster than ``reduceat`` along axis 0; long bins
+    by ``reduceat``."""
+    sizes = np.diff(np.r_[starts, kappa.shape[0]])
+    longest = int(sizes.max(initial=1))
+    if longest == 1:
+        return kappa, rank
+    if longest > FOLD_PASSES:
+        return np.fmin.reduceat(kappa, starts, axis=0), np.maximum.reduceat(rank, starts, axis=0)
+    k, r = kappa[starts], rank[starts]  # (B, ...) copies
+    for t in range(1, longest):
+        live = np.flatnonzero(sizes > t)
+        at = starts[live] + t
+        k[live] = np.fmin(k[live], kappa[at])
+        r[live] = np.maximum(r[live], rank[at])
+    return k, r
 
 
 def reduce_map(gmap: GammaMap, max_point_bins: int, max_gamma_bins: int) -> tuple[F32, U8, I64, I64]:
@@ -142,13 +166,11 @@ def _build(n: int, m: int, chunks: Iterable[tuple[int, F32, U8]]) -> GammaMap:
     """Fold the chunks ``(first point, kappa (L, M), reason (L, M))``, in order and covering
     0..n, into the rows of ``map_point_edges(n)`` and the exact counts."""
     edges = map_point_edges(n)
-    kappa = np.full((edges.size - 1, m), np.nan, dtype=np.float32)  # (K, M)
-    rank = np.zeros((edges.size - 1, m), dtype=np.uint8)  # (K, M)
-    counts = np.zeros(len(REASONS), dtype=np.int64)
-    not_evaluated = 0
-    k_lo, k_hi = np.inf, -np.inf
-    dead_points: list[I64] = []
-    dead_counts: list[NDArray[np.int32]] = []
+    rows = edges.size - 1
+    whole = rows == n  # a row per point: the chunks are the map
+    kappa = np.full((rows, m), np.nan, dtype=np.float32)  # (K, M)
+    held = np.zeros((rows, m), dtype=np.uint8)  # (K, M) reason codes (whole) or their ranks (binned)
+    tally = _Tally()
     done = 0
     for a, kc, rc in chunks:
         z = a + kc.shape[0]
@@ -157,35 +179,58 @@ def _build(n: int, m: int, chunks: Iterable[tuple[int, F32, U8]]) -> GammaMap:
         if np.any(rc >= len(REASONS)):
             raise ValueError(f"map reason of points {a}..{z - 1} holds codes outside 0..{len(REASONS) - 1}")
         done = z
-        counts += np.bincount(rc.ravel(), minlength=len(REASONS))
+        tally.add(a, kc, rc)
+        if whole:
+            kappa[a:z], held[a:z] = kc, rc
+            continue
+        i0 = int(np.searchsorted(edges, a, side="right")) - 1  # the row holding point a
+        i1 = int(np.searchsorted(edges, z, side="left"))  # rows i0..i1-1 meet a..z-1
+        kr, rr = _fold(kc, np.take(_REASON_RANK, rc), np.maximum(edges[i0:i1], a) - a)
+        np.fmin(kappa[i0:i1], kr, out=kappa[i0:i1])  # a row split between chunks: both halves
+        np.maximum(held[i0:i1], rr, out=held[i0:i1])
+    if done != n:
+        raise ValueError(f"the map's chunks cover points 0..{done - 1} of {n}")
+    return tally.map(kappa, held if whole else np.take(_RANK_TO_CODE, held), edges)
+
+
+class _Tally:
+    """The counts of a map that stay exact over every (point, γ) cell, added chunk by chunk."""
+
+    def __init__(self) -> None:
+        self.counts = np.zeros(len(REASONS), dtype=np.int64)
+        self.not_evaluated = 0
+        self.lo, self.hi = np.inf, -np.inf
+        self.dead: list[I64] = []
+        self.dead_counts: list[NDArray[np.int32]] = []
+
+    def add(self, a: int, kc: F32, rc: U8) -> None:
+        """Count points ``a .. a + L - 1``: ``kc (L, M)`` κ, ``rc (L, M)`` reason codes."""
+        self.counts += [np.count_nonzero(rc == c) for c in range(len(REASONS))]
         finite = np.isfinite(kc)
-        not_evaluated += int(np.count_nonzero(~finite & (rc == Reason.FEASIBLE)))
-        if finite.any():
-            vals = kc[finite]
-            k_lo, k_hi = min(k_lo, float(vals.min())), max(k_hi, float(vals.max()))
+        self.not_evaluated += int(np.count_nonzero(~finite & (rc == Reason.FEASIBLE)))
+        if kc.size:
+            lo, hi = float(np.fmin.reduce(kc, axis=None)), float(np.fmax.reduce(kc, axis=None))
+            if not (np.isfinite(lo) and np.isfinite(hi)):  # no κ in the chunk, or an infinite one
+                vals = kc[finite]
+                lo, hi = (float(vals.min()), float(vals.max())) if vals.size else (np.inf, -np.inf)
+            self.lo, self.hi = min(self.lo, lo), max(self.hi, hi)
         dead = np.flatnonzero(np.all(rc != Reason.FEASIBLE, axis=1))
         if dead.size:  # points without a feasible γ: their reasons per point, exactly
             sub = rc[dead]  # (P, M)
-            dead_points.append(a + dead)
+            self.dead.append(a + dead)
             per = [np.count_nonzero(sub == c, axis=1) for c in range(len(REASONS))]
-            dead_counts.append(np.stack(per, axis=1).astype(np.int32))  # (P, R)
-        i0 = int(np.searchsorted(edges, a, side="right")) - 1  # the row holding point a
-        i1 = int(np.searchsorted(edges, z, side="left"))  # rows i0..i1-1 meet a..z-1
-        local = np.maximum(edges[i0:i1], a) - a
-        kr, rr = reduce_bins(kc, rc, local, axis=0)
-        np.fmin(kappa[i0:i1], kr, out=kappa[i0:i1])  # a row split between chunks: both halves
-        np.maximum(rank[i0:i1], _REASON_RANK[rr], out=rank[i0:i1])
-    if done != n:
-        raise ValueError(f"the map's chunks cover points 0..{done - 1} of {n}")
-    return GammaMap(
-        kappa=kappa,
-        reason=_RANK_TO_CODE[rank],
-        point_edges=edges,
-        counts=counts,
-        not_evaluated=not_evaluated,
-        kappa_range=(k_lo, k_hi) if k_lo <= k_hi else None,
-        infeasible=np.concatenate(dead_points) if dead_points else np.zeros(0, dtype=np.int64),
-        infeasible_counts=(
-            np.concatenate(dead_counts) if dead_counts else np.zeros((0, len(REASONS)), dtype=np.int32)
-        ),
-    )
+            self.dead_counts.append(np.stack(per, axis=1).astype(np.int32))  # (P, R)
+
+    def map(self, kappa: F32, reason: U8, edges: I64) -> GammaMap:
+        """The ``GammaMap`` of the rows ``kappa``, ``reason`` over ``edges`` with these counts."""
+        empty = np.zeros((0, len(REASONS)), dtype=np.int32)
+        return GammaMap(
+            kappa=kappa,
+            reason=reason,
+            point_edges=edges,
+            counts=self.counts,
+            not_evaluated=self.not_evaluated,
+            kappa_range=(self.lo, self.hi) if self.lo <= self.hi else None,
+            infeasible=np.concatenate(self.dead) if self.dead else np.zeros(0, dtype=np.int64),
+            infeasible_counts=np.concatenate(self.dead_counts) if self.dead_counts else empty,
+        )
