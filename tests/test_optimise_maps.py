@@ -10,6 +10,8 @@ import dataclasses
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from map_plans import make_plan
 from test_cli_infeasible import FAR
 from test_optimise_search import wavy_path
@@ -118,6 +120,31 @@ def test_readers_reduce_bins_of_bins_as_from_the_whole_map(monkeypatch) -> None:
             np.testing.assert_array_equal(got, want)
     k, r, pe, ge = reduce_map(binned, 33, 7)  # any other: bins of whole rows, still the worst
     assert np.isin(pe, binned.point_edges).all() and pe.size - 1 <= 33
+    for i in range(pe.size - 1):
+        for j in range(ge.size - 1):
+            block = np.s_[pe[i]:pe[i + 1], ge[j]:ge[j + 1]]
+            want_k, want_r = worst(kappa[block], reason[block])
+            np.testing.assert_equal(k[i, j], want_k)
+            assert r[i, j] == want_r
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    n=st.integers(1, 400), m=st.integers(1, 12), rows=st.integers(1, 60), display=st.integers(1, 25),
+    cols=st.integers(1, 40), gbins=st.integers(1, 12), seed=st.integers(0, 2**32 - 1),
+)
+def test_every_shown_cell_of_a_binned_map_is_the_worst_of_its_points(n, m, rows, display, cols, gbins, seed):
+    kappa, reason = random_map(n, m, seed)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(maps, "MAP_ROWS", rows)
+        mp.setattr(maps, "DISPLAY_COLUMNS", (display,))
+        gmap = full_map(kappa, reason)
+        k, r, pe, ge = reduce_map(gmap, cols, gbins)
+        shown = reduce_map(gmap, display, gbins)[2]
+    assert gmap.kappa.shape[0] <= max(rows, n if n <= rows else 0)
+    assert pe[0] == 0 and pe[-1] == n and pe.size - 1 <= cols and np.isin(pe, gmap.point_edges).all()
+    if rows > display or n <= rows:  # room for the display bins: that reader is exact
+        np.testing.assert_array_equal(shown, bin_edges(n, display))
     for i in range(pe.size - 1):
         for j in range(ge.size - 1):
             block = np.s_[pe[i]:pe[i + 1], ge[j]:ge[j + 1]]
