@@ -141,7 +141,7 @@ def test_every_shown_cell_of_a_binned_map_is_the_worst_of_its_points(n, m, rows,
         gmap = full_map(kappa, reason)
         k, r, pe, ge = reduce_map(gmap, cols, gbins)
         shown = reduce_map(gmap, display, gbins)[2]
-    assert gmap.kappa.shape[0] <= max(rows, n if n <= rows else 0)
+    assert gmap.kappa.shape[0] == n if n <= rows else gmap.kappa.shape[0] <= rows
     assert pe[0] == 0 and pe[-1] == n and pe.size - 1 <= cols and np.isin(pe, gmap.point_edges).all()
     if rows > display or n <= rows:  # room for the display bins: that reader is exact
         np.testing.assert_array_equal(shown, bin_edges(n, display))
