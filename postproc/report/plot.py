@@ -9,9 +9,9 @@ A path with more points than the image has columns is reduced without hiding a b
 are binned into columns and each column keeps its worst value (the smallest κ, and an infeasibility
 reason whenever any point of the bin has one in that γ row), by the map's own rule
 (``postproc.optimise.maps.reduce_map``; the map of a long path is binned already, its bins refine
-these columns, so the image is the one the whole map would give). matplotlib is the optional extra ``plot``;
-it is imported only here, and only the object-oriented Agg canvas is used (no pyplot, no global
-backend switch).
+these columns, so the image is the one the whole map would give). matplotlib is the optional extra
+``plot``; it is imported only here, and only the object-oriented Agg canvas is used (no pyplot, no
+global backend switch).
 """
 
 from __future__ import annotations
