@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from postproc.errors import InfeasiblePoint, ResourceError, UnreachableError
 from postproc.optimise import dp, failure, maps, turns
 from postproc.optimise.problem import Problem, Progress, Timings, report, segment_message
-from postproc.optimise.store import CandidateStore, segment_run_bytes
+from postproc.optimise.store import CandidateStore, merged_run_bytes
 
 PENALTY = 1e-4  # |Δγ| penalty per grid step, as a fraction of the median feasible κ
 
@@ -279,9 +279,9 @@ def refuse_long_segments(problem: Problem, segs: list[tuple[int, int]], solved: 
             continue
         cand = problem.candidates
         kept = cand[(cand > lo) & (cand < hi - 1)].tolist()
-        need = segment_run_bytes(
-            problem.n, problem.M, problem.mask_dtype, problem.share_masks, hi - lo, problem.threads,
-            problem.windowed, map_rows=maps.MAP_ROWS,
+        need = merged_run_bytes(
+            problem.n, problem.M, problem.mask_dtype, problem.share_masks, problem.longest_segment,
+            hi - lo, problem.threads, problem.windowed, map_rows=maps.MAP_ROWS,
         )
         raise ResourceError(
             segment_message(problem.toolpath, lo, hi, need, problem.M, problem.memory_bytes, kept)

@@ -119,7 +119,9 @@ class Problem:
     #: (``store.longest_segment``; None: no budget): ``choose`` refuses a longer one, which the
     #: safe-motion stage makes by merging segments, before reading it
     max_segment: int | None = None
-    #: the run's memory budget (bytes; None: none), for that message
+    #: the path's own longest segment of the programme (points), and the run's memory budget
+    #: (bytes; None: none), for that message
+    longest_segment: int = 0
     memory_bytes: int | None = None
 
     @property
@@ -261,23 +263,23 @@ def check_memory(
     share: bool,
     threads: int,
     memory_bytes: int | None,
-) -> tuple[bool, int | None]:
-    """Whether the run keeps its candidates in windows (``store.windowed``), and the most points
-    a segment of the programme may have within the budget (``store.longest_segment``; None: no
-    budget); refuses, before anything is allocated, a run whose memory estimate
-    (``store.estimate_bytes``) exceeds the budget ``memory_bytes`` (None: no budget): a single
-    segment too long for it is named with its CL points and lines; else the whole run with its
-    size and what to change."""
+) -> tuple[bool, int | None, int]:
+    """Whether the run keeps its candidates in windows (``store.windowed``), the most points a
+    segment of the programme may have within the budget (``store.longest_segment``; None: no
+    budget) and the path's own longest segment. Refuses, before anything is allocated, a run
+    whose memory estimate (``store.estimate_bytes``) exceeds the budget ``memory_bytes`` (None: no
+    budget): a single segment too long for it is named with its CL points and lines; else the
+    whole run with its size and what to change."""
     n = len(toolpath)
     rows = maps.MAP_ROWS
     win = windowed(n, M, mask_dtype, share, memory_bytes, map_rows=rows)
-    if memory_bytes is None:
-        return win, None
     # the programme's segments (the points between hard breaks, cut at the reconfiguration points)
     cand = frames.reconfiguration_candidates(toolpath).tolist()
     ranges = frames.dp_ranges(frames.segments(toolpath), cand)
     sizes = [hi - lo for lo, hi in ranges] or [0]
     longest = max(sizes)
+    if memory_bytes is None:
+        return win, None, longest
     if win:
         one = WINDOWED_BASE_BYTES + segment_bytes(longest, M, mask_dtype, share)
         if one > memory_bytes:
@@ -292,7 +294,8 @@ def check_memory(
             f"than {_budget(memory_bytes)}: use a coarser γ step (--gamma-step or the cell's "
             "optimiser.gamma_step_deg) or split the CL file"
         )
-    return win, longest_segment(memory_bytes, n, M, mask_dtype, share, threads, win, map_rows=rows)
+    limit = longest_segment(memory_bytes, n, M, mask_dtype, share, longest, threads, win, map_rows=rows)
+    return win, limit, longest
 
 
 def _grid(M: int) -> str:
@@ -354,7 +357,7 @@ def build_problem(
     M = grid.size
     D = dp.band(cell.constraints.dgamma_max, 2 * np.pi / M)
     share = bool(kp.wide[3] and kp.wide[5])
-    win, max_segment = check_memory(toolpath, M, dp.mask_dtype(D), share, threads, memory_bytes)
+    win, max_segment, longest = check_memory(toolpath, M, dp.mask_dtype(D), share, threads, memory_bytes)
     warnings: list[str] = []
     if abs(2 * np.pi / M - step) > 1e-9:
         warnings.append(
@@ -414,6 +417,7 @@ def build_problem(
         warnings=tuple(warnings),
         windowed=win,
         max_segment=max_segment,
+        longest_segment=longest,
         memory_bytes=memory_bytes,
     )
     if timings is not None:

@@ -31,7 +31,7 @@ OTHER_BYTES_PER_CELL = 11
 MAP_BYTES_PER_CELL = 5
 #: Bytes per CL point of the whole-path arrays of any run (the problem's frames and limits, the
 #: plan, its rows and baselines, the motion checker's move table; measured, see WINDOWED below).
-POINT_BYTES = 1000
+POINT_BYTES = 700
 #: Fixed memory of a run besides the per-point arrays (interpreter, libraries, caches, blocks).
 BASE_BYTES = (400 << 20) + Q_CACHE_BYTES
 
@@ -109,27 +109,38 @@ def estimate_bytes(
     return store_bytes(n, M, mask_dtype, share_masks) + n * M * OTHER_BYTES_PER_CELL + fixed + BASE_BYTES
 
 
-def segment_run_bytes(
+def merged_run_bytes(
     n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool,
-    longest: int, threads: int, windows: bool, map_rows: int | None = None,
+    longest: int, merged: int, threads: int, windows: bool, map_rows: int | None = None,
 ) -> int:
-    """``estimate_bytes`` of a run whose longest programme segment has ``longest`` points (a whole
-    store's estimate plus that segment's working memory per worker thread)."""
+    """``estimate_bytes`` of a run whose own longest programme segment has ``longest`` points when
+    one worker holds a segment of ``merged`` points instead (the others their own segments): a
+    segment the safe-motion stage made by merging (in a whole store: that segment's working
+    memory on top)."""
+    M = int(M)
     if windows:
-        return estimate_bytes(n, M, mask_dtype, share_masks, longest, threads, True, map_rows)
-    whole = estimate_bytes(n, M, mask_dtype, share_masks, map_rows=map_rows)
-    return whole + max(1, threads) * int(longest) * int(M) * SEGMENT_BYTES_PER_CELL
+        base = estimate_bytes(n, M, mask_dtype, share_masks, longest, threads, True, map_rows)
+        own = segment_bytes(longest, M, mask_dtype, share_masks)
+        return base + max(0, segment_bytes(merged, M, mask_dtype, share_masks) - own)
+    base = estimate_bytes(n, M, mask_dtype, share_masks, map_rows=map_rows)
+    return base + int(merged) * M * SEGMENT_BYTES_PER_CELL
 
 
 def longest_segment(
     budget: int, n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool,
-    threads: int, windows: bool, map_rows: int | None = None,
+    longest: int, threads: int, windows: bool, map_rows: int | None = None,
 ) -> int:
-    """The most points a segment of the programme may have for the run to stay within ``budget``
-    bytes (``segment_run_bytes``; 0 when even the rest does not fit)."""
-    rest = segment_run_bytes(n, M, mask_dtype, share_masks, 0, threads, windows, map_rows)
-    one = segment_run_bytes(n, M, mask_dtype, share_masks, 1, threads, windows, map_rows) - rest
-    return max(0, (budget - rest) // max(1, one))
+    """The most points a segment of the programme may have for ``merged_run_bytes`` to stay
+    within ``budget`` bytes (at least the path's own ``longest``, which the problem stage checked:
+    the segment bytes are linear in the points)."""
+    if windows:
+        own = segment_bytes(longest, M, mask_dtype, share_masks)
+        room = budget - estimate_bytes(n, M, mask_dtype, share_masks, longest, threads, True, map_rows) + own
+        per_point = segment_bytes(1, M, mask_dtype, share_masks)
+    else:
+        room = budget - estimate_bytes(n, M, mask_dtype, share_masks, map_rows=map_rows)
+        per_point = int(M) * SEGMENT_BYTES_PER_CELL
+    return max(int(longest), room // max(1, per_point))
 
 
 class CandidateStore:
