@@ -100,7 +100,11 @@ def baseline_time(plan: Plan, times: dict[str, float], baseline: Baseline) -> fl
 
 def summary(plan: Plan, mv: MoveTable) -> dict[str, Any]:
     """Cycle times for the report: the plan's parts and each baseline's total (s, 2 decimals)."""
-    times = plan_time(plan, mv)
+    return summary_of(plan, plan_time(plan, mv))
+
+
+def summary_of(plan: Plan, times: dict[str, float]) -> dict[str, Any]:
+    """``summary`` from the plan's ``plan_time`` (the move table need not be kept for it)."""
     out: dict[str, Any] = {k: round(v, 2) for k, v in times.items()}
     base: dict[str, float | None] = {}
     for name, b in plan.baselines.items():

@@ -156,7 +156,8 @@ def finish(
     timings: Timings | None = None,
     progress: Progress | None = None,
 ) -> Plan:
-    """The final ``Plan`` (docs/method.md §6, §8): the whole program checked once, the warnings of
+    """The final ``Plan`` (docs/method.md §6, §8): the whole program checked once (before the last pass:
+    its move table and the pass's windows are not held together), the warnings of
     the kept-continuous points and of the joint steps, the baselines on the final segments, the
     motion summary with the cycle times; raises ``UnsafeMotionError`` when the checker refuses."""
     timings = Timings() if timings is None else timings
@@ -172,26 +173,26 @@ def finish(
                 )
     choice = motion.choice
     warnings += assemble.check_steps(problem, plan.q, sorted(motion.rows.departures))
+    t0 = time.perf_counter()
+    result = motion_check.check(plan, problem.keepout)  # the whole program, once
+    motion_check.require_safe(plan, result)
+    summary = result.summary(plan)
+    summary["reconfigurations"] = sum(1 for t in plan.transitions if t.reason == "reconfigure")
+    summary["kept_continuous"] = sorted(int(j) + 1 for j in dropped if j not in soft)
+    times = cycle.plan_time(plan, result.moves)
+    del result  # its move table is not held while the last pass reads the candidates
+    timings.tick("check", t0)
     # the γ map and the baselines, each segment's candidates read once
     last = last_pass(
         problem, store, choice, motion.final, plan.branch.astype("int64"), timings=timings, progress=progress
     )
-    plan = dataclasses.replace(plan, gamma_map=last.gamma_map)
     t0 = time.perf_counter()
-    # the whole program, once (after the last pass: its move table and the pass's windows are
-    # not held at the same time)
-    result = motion_check.check(plan, problem.keepout)
-    t0 = timings.tick("check", t0)
-    summary = result.summary(plan)
-    summary["reconfigurations"] = sum(1 for t in plan.transitions if t.reason == "reconfigure")
-    summary["kept_continuous"] = sorted(int(j) + 1 for j in dropped if j not in soft)
-    plan = dataclasses.replace(plan, baselines=last.baselines)
-    summary["cycle_time_s"] = cycle.summary(plan, result.moves)
+    plan = dataclasses.replace(plan, gamma_map=last.gamma_map, baselines=last.baselines)
+    summary["cycle_time_s"] = cycle.summary_of(plan, times)
     timings.tick("cycle", t0)
     plan = dataclasses.replace(
         plan, warnings=tuple(warnings), stage_seconds=dict(timings.seconds), motion=summary
     )
-    motion_check.require_safe(plan, result)
     return plan
 
 
