@@ -241,6 +241,9 @@ def moves(plan: Plan) -> MoveTable:
     joint[pos_cl] = jm_cl
     q_end[pos_cl] = plan.q
     T_end[pos_cl] = T_cl
+    p_cl = T_cl[:, :3, 3].copy()  # (N, 3) CL points in the base frame (the toolpath's own xyz)
+    a_cl = -T_cl[:, :3, 2]  # tool axis (tip -> up)
+    del T_cl  # (N, 4, 4): not held through the rest (T_end has it)
     speed[pos_cl] = np.where(jm_cl, np.nan, feed)
     cl[pos_cl] = np.arange(n)
     point[pos_cl] = np.arange(n)
@@ -265,8 +268,6 @@ def moves(plan: Plan) -> MoveTable:
         T_end[joint] = kinematics.fk(cell.robot, q_end[joint]) @ cell.flange_T_tcp
 
     # the path each move keeps
-    p_cl = T_cl[:, :3, 3]  # (N, 3) CL points in the base frame (the toolpath's own xyz)
-    a_cl = -T_cl[:, :3, 2]  # tool axis (tip -> up)
     ref = np.zeros(K_, dtype=np.int8)
     ref_a = np.full((K_, 3), np.nan)
     ref_b = np.full((K_, 3), np.nan)

@@ -68,7 +68,6 @@ def plan_motion(
     soft = set(problem.candidates.tolist())
     levels: dict[int, int] = {}
     dropped: dict[int, str] = {}
-    result: motion_check.MotionCheck | None = None
     plan: Plan | None = None
     choice: choose.Choice | None = None
     rows: assemble.Rows | None = None
@@ -77,6 +76,7 @@ def plan_motion(
     verified: set[bytes] = set()  # transitions the checker passed (their moves, as bytes)
     edits = store.mask_edits
     for rnd in range(MAX_ROUNDS):
+        plan = None  # the last round's plan is not held while this one is built (its arrays)
         segs = problem.segments(sorted(soft))
         if store.mask_edits != edits:  # a wind-up seam changed masks: solve everything again
             solved.clear()
@@ -121,6 +121,7 @@ def plan_motion(
             result = motion_check.check(plan, problem.keepout, added_only=True, befores=changed)
             timings.tick("check", t0)
             bad, hard = _refused_transitions(plan, result)
+            del result  # its move table is not held through the next round
             refused = {j + 1 for j in bad} | hard
             verified.update(_key(t) for t in moves if t.before in changed and t.before not in refused)
             hard = {j for j in hard if levels.get(j, 0) < 2 * transitions.HARD_LEVELS}
@@ -134,7 +135,7 @@ def plan_motion(
                 levels[j] = levels.get(j, 0) + 1
         if not rebuild:
             break
-    assert plan is not None and result is not None and choice is not None and rows is not None
+    assert plan is not None and choice is not None and rows is not None
     assert final is not None
     return SafeMotion(
         plan=plan,
