@@ -10,11 +10,16 @@
 3. **Agreement with coal** (exact distances) on random poses of every built-in robot with a box
    and a torus mesh where the arm goes, at the default 4 mm grid: false-free count, our
    clearance never above coal's, the largest and the mean difference where small.
-4. **The 20k-point benchmark** (``bench_optimise.make_path(20000)``, 57.6 M candidates) with the
-   part as a ≥ 100k-triangle mesh plus the fixture and the table: ``optimise`` without obstacles
-   against ``optimise``'s evaluation plus ``check_block`` on its otherwise feasible candidates.
+4. **Time with and without obstacles**: ``optimise`` (the lazy collision rounds, the safe-motion
+   stage and the motion checker's sweeps included) against ``optimise`` of the same path in the
+   same cell without its obstacles, alternating in one process, the min of ``--repeats`` runs each:
+   on the shipped sample, and on the 20k-point benchmark (``bench_optimise.make_path(20000)``,
+   57.6 M candidates) with the part as a 201 824-triangle mesh 1 mm under the tool tips, the
+   sample's fixture (pedestal and clamping plate) and the table.
 
-    python bench/bench_collision.py [--quick] [--json out.json]
+    python bench/bench_collision.py [--quick] [--json out.json] [--repeats 2]
+    python bench/bench_collision.py --only-20k --profile prof.out   # cProfile the obstacle run
+    python bench/bench_collision.py --only-sample-time              # the sample's time pair only
 """
 
 from __future__ import annotations
@@ -30,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from postproc.cl.reader import read_toolpath
+from postproc.cl.toolpath import FEED
 from postproc.collision.block import check_block
 from postproc.collision.model import cutter_from_toolpath, prepare
 from postproc.collision.query import check_joints
@@ -188,56 +194,99 @@ def bench_part(nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
     return V, F
 
 
-def bench_20k(n: int) -> dict[str, object]:
-    from bench_optimise import make_path
+def bench_cell(folder: Path) -> Path:
+    """The fixture cell of the samples with the bench part (``bench_part``, 201 824 triangles) and
+    the sample's fixture (the pedestal and the clamping plate up to z = 40 mm, 0-40 mm below the
+    part's top) as its meshes, written under ``folder`` -> the cell file's path. (A taller plate
+    leaves no clear γ at the passes next to it: the run is refused.)"""
     from make_meshes import fixture_mesh, write_stl
+
+    (folder / "meshes").mkdir(exist_ok=True)
+    V, F = bench_part(251, 201)
+    write_stl(folder / "meshes" / "part.stl", V, F, "part")
+    V2, F2 = fixture_mesh(40.0)
+    write_stl(folder / "meshes" / "fixture.stl", V2, F2, "fixture")
+    text = (ROOT / "samples" / "cells" / "kr500_fixture.toml").read_text()
+    (folder / "cell.toml").write_text(text)
+    return folder / "cell.toml"
+
+
+def timed_pair(tp: object, cell_path: Path, repeats: int, profile: Path | None = None) -> dict[str, object]:
+    """``optimise`` of ``tp`` in the cell at ``cell_path`` without its obstacles and with them
+    (each run on a freshly loaded cell, so that the obstacle run prepares its distance fields as a
+    user's run does), alternating, ``repeats`` times each -> the min of each, their ratio, the
+    obstacle run's stages and collision figures; ``profile``: cProfile the first obstacle run."""
+    times: dict[str, list[float]] = {"without": [], "with": []}
+    stages: dict[str, float] = {}
+    info: dict[str, object] = {}
+    kappa: dict[str, float] = {}
+    for rep in range(repeats):
+        for label in ("without", "with"):
+            cell = load_cell(cell_path)
+            if label == "without":
+                cell = dataclasses.replace(cell, collision=None)
+            prof = None
+            if profile is not None and label == "with" and rep == 0:
+                import cProfile
+
+                prof = cProfile.Profile()
+                prof.enable()
+            t0 = time.perf_counter()
+            plan = optimise(tp, cell)  # type: ignore[arg-type]
+            dt = time.perf_counter() - t0
+            if prof is not None:
+                prof.disable()
+                prof.dump_stats(str(profile))
+            times[label].append(dt)
+            cut = np.asarray(plan.toolpath.kind) == FEED  # the cutting motions
+            kappa[label] = float(np.mean(np.asarray(plan.kappa)[cut]))
+            if label == "with" and dt <= min(times["with"]):
+                by_time = sorted(plan.stage_seconds.items(), key=lambda kv: -kv[1])
+                stages = {k: round(v, 2) for k, v in by_time}
+                col = dict(plan.collision)
+                info = {k: col.get(k) for k in ("rounds", "checked_candidates", "colliding_candidates",
+                                                 "points_avoided", "moves_avoided", "seconds")}
+                info["motion_min_clearance_mm"] = col.get("motion_min_clearance_mm")
+                info["motion_violations"] = len(plan.motion.get("violations", ()))
+            print(f"  {label} obstacles: {dt:.1f} s", flush=True)
+    t_without, t_with = min(times["without"]), min(times["with"])
+    return {
+        "optimise_without_obstacles_s": round(t_without, 2),
+        "optimise_with_obstacles_s": round(t_with, 2),
+        "ratio": round(t_with / t_without, 3),
+        "all_runs_s": {k: [round(x, 1) for x in v] for k, v in times.items()},
+        "kappa_mean_without": round(kappa["without"], 4),
+        "kappa_mean_with": round(kappa["with"], 4),
+        "stages_with_s": stages,
+        "collision": info,
+    }
+
+
+def bench_20k(n: int, repeats: int, profile: Path | None) -> dict[str, object]:
+    """The issue's measurement: ``optimise`` on ``bench_optimise.make_path(n)`` with the part as a
+    201 824-triangle mesh 1 mm under the tool tips (the cutter's flutes touch it, nothing else
+    may), the fixture and the table, against ``optimise`` without obstacles, in the same run."""
+    from bench_optimise import make_path
 
     tp = make_path(n)
     with tempfile.TemporaryDirectory() as tmp:
-        folder = Path(tmp)
-        (folder / "meshes").mkdir()
-        V, F = bench_part(251, 201)
-        write_stl(folder / "meshes" / "part.stl", V, F, "part")
-        V2, F2 = fixture_mesh(230.0)
-        write_stl(folder / "meshes" / "fixture.stl", V2, F2, "fixture")
-        text = (ROOT / "samples" / "cells" / "kr500_fixture.toml").read_text()
-        (folder / "cell.toml").write_text(text)
-        cell = load_cell(folder / "cell.toml")
+        cell_path = bench_cell(Path(tmp))
+        cell = load_cell(cell_path)
         triangles = int(sum(o.faces.shape[0] for o in cell.collision.obstacles if o.faces is not None))
         t0 = time.perf_counter()
-        model = prepare(cell, (0.010, 0.075))
+        prepare(cell, (0.010, 0.075))
         t_prep = time.perf_counter() - t0
-    plain = dataclasses.replace(cell, collision=None)
-    t0 = time.perf_counter()
-    optimise(tp, plain)
-    t_opt = time.perf_counter() - t0
-    problem = build_problem(tp, plain)
-    M = problem.M
-    t_col = t_ik = 0.0
-    n_chk = n_coll = 0
-    for lo, hi in blocks_of(problem):
-        t0 = time.perf_counter()
-        q, reason = problem.ik(lo, hi)
-        t1 = time.perf_counter()
-        chk = reason == Reason.FEASIBLE
-        res = check_block(model, q, chk)
-        t2 = time.perf_counter()
-        t_ik += t1 - t0
-        t_col += t2 - t1
-        n_chk += int(chk.sum())
-        n_coll += int((res.collides & chk).sum())
-    return {
-        "points": n,
-        "candidates": n * M * 8,
-        "mesh_triangles": triangles,
-        "prepare_s": round(t_prep, 2),
-        "optimise_without_obstacles_s": round(t_opt, 2),
-        "checked_candidates": n_chk,
-        "colliding": n_coll,
-        "check_block_s_one_thread": round(t_col, 2),
-        "estimated_ratio_one_thread": round((t_opt + t_col + t_prep) / t_opt, 3),
-        "estimated_ratio_two_threads": round((t_opt + t_col / 2 + t_prep) / t_opt, 3),
-    }
+        out: dict[str, object] = {"points": n, "mesh_triangles": triangles, "prepare_s": round(t_prep, 2)}
+        out.update(timed_pair(tp, cell_path, repeats, profile))
+    return out
+
+
+def bench_sample(repeats: int, profile: Path | None) -> dict[str, object]:
+    """The same pair on the shipped five-axis sample in ``samples/cells/kr500_fixture.toml``."""
+    tp = read_toolpath(ROOT / "samples" / "nx_variable_contour.cls")
+    out: dict[str, object] = {"points": len(tp)}
+    out.update(timed_pair(tp, ROOT / "samples" / "cells" / "kr500_fixture.toml", repeats, profile))
+    return out
 
 
 def main() -> None:
@@ -246,19 +295,27 @@ def main() -> None:
     ap.add_argument("--json", type=Path)
     ap.add_argument("--skip-20k", action="store_true")
     ap.add_argument("--only-20k", action="store_true")
+    ap.add_argument("--only-sample-time", action="store_true", help="only the fixture sample's time pair")
+    ap.add_argument("--repeats", type=int, default=2, help="runs of each side of a time pair (min taken)")
+    ap.add_argument("--profile", type=Path, help="cProfile the first obstacle run into this file")
     args = ap.parse_args()
     cell_path = ROOT / "samples" / "cells" / "kr500_fixture.toml"
     out: dict[str, object] = {}
     cls = ROOT / "samples" / "nx_variable_contour.cls"
-    if not args.only_20k:
+    if args.only_sample_time:
+        out["sample_time"] = bench_sample(args.repeats, args.profile)
+        print(json.dumps(out["sample_time"], indent=1), flush=True)
+    elif not args.only_20k:
         out["sample_share"] = share(cell_path, cls, 4 if args.quick else None)
         print(json.dumps(out["sample_share"], indent=1), flush=True)
         out["throughput"] = throughput(cell_path, 2000 if args.quick else 50000)
         print(json.dumps(out["throughput"], indent=1), flush=True)
         out["agreement"] = agreement(100 if args.quick else 400)
         print(json.dumps(out["agreement"], indent=1), flush=True)
-    if not args.skip_20k:
-        out["bench_20k"] = bench_20k(2000 if args.quick else 20000)
+        out["sample_time"] = bench_sample(1 if args.quick else args.repeats, None)
+        print(json.dumps(out["sample_time"], indent=1), flush=True)
+    if not args.skip_20k and not args.only_sample_time:
+        out["bench_20k"] = bench_20k(2000 if args.quick else 20000, args.repeats, args.profile)
         print(json.dumps(out["bench_20k"], indent=1), flush=True)
     if args.json:
         args.json.write_text(json.dumps(out, indent=1) + "\n")

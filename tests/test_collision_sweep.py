@@ -7,7 +7,7 @@ import pytest
 
 from postproc.collision.model import prepare
 from postproc.collision.query import check_joints, clearance_by_obstacle
-from postproc.collision.sweep import check_joint_moves, check_tool_move, joint_move_samples
+from postproc.collision.sweep import check_joint_moves, check_paths, check_tool_move, joint_move_samples
 from postproc.robot import kinematics as K
 from postproc.robot.cell import cell_from_dict
 
@@ -123,3 +123,42 @@ def test_clearance_per_obstacle_reports_each_object_on_its_own() -> None:
     assert per[0].clearance[0] < per[1].clearance[0]
     both = check_joints(model, Q0[None], exact_below=1.0)
     assert both.clearance[0] == pytest.approx(min(p.clearance[0] for p in per), abs=1e-6)
+
+
+@pytest.mark.parametrize("wall_mm", [4.0, 60.0])
+def test_a_path_of_few_samples_through_a_thin_wall_is_found_between_its_samples(wall_mm: float) -> None:
+    robot = _cell(wall_mm, [0.0, 0.0, 0.0]).robot  # type: ignore[attr-defined]
+    mid = K.fk(robot, (Q0 + Q1)[None] / 2)[0, :3, 3]
+    model = prepare(_cell(wall_mm, list(mid * 1000)))
+    t = np.array([0.0, 0.02, 0.98, 1.0])  # no sample near the wall (at t = 0.5)
+    q = Q0 + t[:, None] * (Q1 - Q0)
+    assert np.all(check_joints(model, q).clearance > 0)
+    sw = check_paths(model, q, np.array([0]), np.array([4]))
+    assert sw.clearance[0] <= 0
+    assert 0.3 < sw.at[0] < 0.7
+    assert model.env.names[sw.obstacle[0]] == "wall"
+
+
+def test_paths_are_never_called_clear_where_dense_samples_touch() -> None:
+    """Random joint paths near a box: the adaptive bound never says clear where poses sampled
+    0.2 mm of capsule motion apart find a contact, and it is never above their smallest clearance."""
+    robot = _cell(60.0, [0.0, 0.0, 0.0]).robot  # type: ignore[attr-defined]
+    mid = K.fk(robot, (Q0 + Q1)[None] / 2)[0, :3, 3]
+    model = prepare(_cell(60.0, list((mid + [0.0, 0.0, -0.25]) * 1000)))
+    rng = np.random.default_rng(7)
+    n_paths, per = 40, 5
+    start = Q0 + rng.uniform(0, 1, (n_paths, 1)) * (Q1 - Q0) + rng.normal(0, 0.05, (n_paths, 6))
+    steps = rng.normal(0, 0.03, (n_paths, per - 1, 6))
+    q = np.concatenate([start[:, None], start[:, None] + np.cumsum(steps, axis=1)], axis=1).reshape(-1, 6)
+    first = np.arange(n_paths) * per
+    sw = check_paths(model, q, first, np.full(n_paths, per))
+    dense = np.full(n_paths, np.inf)
+    for k in range(n_paths):
+        rows = q[first[k] : first[k] + per]
+        cnt = joint_move_samples(model, rows[:-1], rows[1:], 0.0002)
+        pieces = zip(rows[:-1], rows[1:], cnt, strict=True)
+        pts = np.concatenate([a + np.linspace(0, 1, c)[:, None] * (b - a) for a, b, c in pieces])
+        dense[k] = float(check_joints(model, pts, exact_below=1.0).clearance.min())
+    assert np.any(dense <= 0) and np.any(dense > 0), "the case has both kinds"
+    assert not np.any((sw.clearance > 0) & (dense <= 0))
+    assert np.all(sw.clearance <= dense + 1e-9)

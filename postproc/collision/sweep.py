@@ -23,13 +23,16 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from postproc.collision.model import CollisionModel
-from postproc.collision.query import check_joints
+from postproc.collision.model import GROUPS, Capsules, CollisionModel
+from postproc.collision.query import capsule_clearance, capsule_ends, check_joints
 from postproc.robot import kinematics as K
 
 Array = NDArray[np.float64]
 MAX_SAMPLES = 200_000  # per call: a move that would need more is refused (ValueError)
-PATH_RESOLVE = 0.1  # m: check_paths resolves the ends' clearances up to this
+#: m: ``check_paths`` resolves each capsule's clearance up to this at its samples (a piece is proven
+#: clear where both its ends keep every capsule clear by more than half of the capsule's motion)
+CAPSULE_RESOLVE = 0.02
+MAX_HALVINGS = 40  # of a piece in ``_refine``: far more than any finite motion needs down to ``step``
 
 
 @dataclass(frozen=True)
@@ -223,9 +226,11 @@ def check_paths(
     ``first[k] … first[k] + count[k] − 1``, e.g. a linear move followed through the inverse
     kinematics), joint-linear between samples -> ``SweepClearance`` of shape ``(K,)``.
 
-    Each path is first bounded by its ends and its whole joint travel (a path whose ends are clear
-    by more than half its travel is clear all along); the others by their samples and the travel
-    between neighbours; pieces still undecided are swept as joint moves (``check_joint_moves``)."""
+    Capsule by capsule (``capsule_table``): a path whose ends keep each capsule clear by more than
+    half of that capsule's motion along the whole path is clear all along; in the others, each piece
+    between two samples is decided the same way, and a piece still undecided is cut in half in
+    joint space, down to pieces along which no capsule point moves more than ``step``
+    (``_refine``: the bound of ``check_joint_moves``, but capsule by capsule and only where needed)."""
     s = default_step(model) if step is None else float(step)
     q = np.asarray(q, dtype=float)
     first = np.asarray(first, dtype=np.int64)
@@ -239,52 +244,174 @@ def check_paths(
     samples = np.full(K, 2, dtype=np.int64)
     if K == 0:
         return SweepClearance(out_c, out_at, out_p, out_o, samples, np.ones(0, dtype=bool))
+    caps = all_capsules(model)
     owner = np.repeat(np.arange(K), count)
-    step_d = np.zeros(q.shape[0])
-    step_d[1:] = np.abs(np.diff(q, axis=0)) @ model.reach
-    step_d[first] = 0.0  # no travel into a path's first sample
-    travel = np.zeros(K)
-    np.add.at(travel, owner, step_d)
-    resolve = min(max(s, float(travel.max()) / 2), PATH_RESOLVE)
-    ends = check_joints(model, np.concatenate([q[first], q[last]]), exact_below=resolve)
-    c0, c1 = ends.clearance[:K].astype(float), ends.clearance[K:].astype(float)
-    bound = 0.5 * (c0 + c1 - travel)
-    out_c = np.minimum(np.minimum(c0, c1), bound)
-    pick0 = c0 <= c1
+    dq = np.zeros_like(q)
+    dq[1:] = np.abs(np.diff(q, axis=0))
+    dq[first] = 0.0  # no travel into a path's first sample
+    travel_q = np.zeros((K, 6))
+    np.add.at(travel_q, owner, dq)
+    ends_c, ends_o = capsule_table(model, np.concatenate([q[first], q[last]]), caps, CAPSULE_RESOLVE)
+    c0, c1 = ends_c[:K], ends_c[K:]
+    bound = _piece_bound(c0, c1, travel_q @ caps.lever.T)  # (K, caps)
+    kb = np.argmin(bound, axis=1)
+    rk = np.arange(K)
+    out_c = bound[rk, kb]
+    pick0 = c0[rk, kb] <= c1[rk, kb]
     out_at = np.where(pick0, 0.0, 1.0)
-    out_p = np.where(pick0, ends.part[:K], ends.part[K:]).astype(np.int16)
-    out_o = np.where(pick0, ends.obstacle[:K], ends.obstacle[K:]).astype(np.int16)
-    todo = np.flatnonzero(~(bound > 0) & (count > 1))
+    out_p = np.where(np.isfinite(out_c), caps.index[kb], -1).astype(np.int16)
+    out_o = np.where(pick0, ends_o[:K][rk, kb], ends_o[K:][rk, kb]).astype(np.int16)
+    todo = np.flatnonzero(~(out_c > 0) & (count > 1))
     if todo.size == 0:
         return SweepClearance(out_c, out_at, out_p, out_o, samples, np.ones(K, dtype=bool))
     rows = np.concatenate([np.arange(first[k], first[k] + count[k]) for k in todo.tolist()])
-    res = check_joints(model, q[rows], exact_below=s)
-    c = np.full(q.shape[0], np.inf)
-    c[rows] = res.clearance
-    pairs = rows[np.isin(rows, first, invert=True)]  # pieces (i−1 → i) of the paths to decide
-    pb = 0.5 * (c[pairs - 1] + c[pairs] - step_d[pairs])
-    low = np.minimum(np.minimum(c[pairs - 1], c[pairs]), pb)
-    unsure = pairs[~(pb > 0.5 * s)]
-    if unsure.size:
-        n_samp = joint_move_samples(model, q[unsure - 1], q[unsure], s)
-        sw_c = np.empty(unsure.size)
-        lo = 0
-        while lo < unsure.size:  # in chunks of at most MAX_SAMPLES samples (one piece may not exceed it)
-            hi = lo + max(1, int(np.searchsorted(np.cumsum(n_samp[lo:]), MAX_SAMPLES, side="right")))
-            sw_c[lo:hi] = check_joint_moves(model, q[unsure[lo:hi] - 1], q[unsure[lo:hi]], s).clearance
-            lo = hi
-        pos = np.searchsorted(pairs, unsure)
-        low[pos] = sw_c  # the sweep replaces the pieces' coarse bound
-    piece_owner = owner[pairs]
+    C, O = capsule_table(model, q[rows], caps, CAPSULE_RESOLVE)
+    at_row = np.full(q.shape[0], -1, dtype=np.int64)
+    at_row[rows] = np.arange(rows.size)
+    pieces = rows[np.isin(rows, first, invert=True)]  # pieces (i−1 → i) of the paths to decide
+    ia, ib = at_row[pieces - 1], at_row[pieces]
+    low, at, part, obst = _refine(model, caps, q[pieces - 1], q[pieces], C[ia], C[ib], O[ia], O[ib], s)
+    piece_owner = owner[pieces]
     worst = np.full(K, np.inf)
     np.minimum.at(worst, piece_owner, low)
-    for k in todo.tolist():
+    order = np.lexsort((low, piece_owner))  # per path, its worst piece first
+    po = piece_owner[order]
+    head = order[np.r_[True, po[1:] != po[:-1]]]
+    for i in head.tolist():
+        k = int(piece_owner[i])
         samples[k] = int(count[k])
-        out_c[k] = min(c0[k], c1[k], worst[k])  # the samples decide, not the whole travel's bound
-        sel = np.flatnonzero(piece_owner == k)
-        if sel.size and low[sel].min() <= out_c[k]:
-            i = int(pairs[sel[int(np.argmin(low[sel]))]])
-            out_at[k] = (i - first[k]) / max(1, count[k] - 1)
-            out_p[k] = res.part[np.searchsorted(rows, i)]
-            out_o[k] = res.obstacle[np.searchsorted(rows, i)]
+        out_c[k] = worst[k]
+        j = int(pieces[i])
+        out_at[k] = (j - 1 - first[k] + at[i]) / max(1, count[k] - 1)
+        out_p[k] = part[i]
+        out_o[k] = obst[i]
     return SweepClearance(out_c, out_at, out_p, out_o, samples, np.ones(K, dtype=bool))
+
+
+def all_capsules(model: CollisionModel) -> Capsules:
+    """Every capsule of the model in one ``Capsules`` (the groups in ``model.GROUPS`` order)."""
+    gs = [model.groups[g] for g in GROUPS if g in model.groups]
+    return Capsules(
+        frame=np.concatenate([g.frame for g in gs]),
+        a=np.concatenate([g.a for g in gs]).reshape(-1, 3),
+        b=np.concatenate([g.b for g in gs]).reshape(-1, 3),
+        radius=np.concatenate([g.radius for g in gs]),
+        part_ok=np.concatenate([g.part_ok for g in gs]),
+        index=np.concatenate([g.index for g in gs]),
+        lever=np.concatenate([g.lever for g in gs]).reshape(-1, 6),
+    )
+
+
+def capsule_table(
+    model: CollisionModel,
+    q: Array,
+    caps: Capsules,
+    exact_below: float,
+    mask: NDArray[np.bool_] | None = None,
+) -> tuple[Array, NDArray[np.int16]]:
+    """Clearance of each capsule ``caps`` (``all_capsules``) for joint values ``q (n, 6)`` ->
+    ``(lower bounds (n, K) m, nearest obstacle (n, K))``, resolved below ``exact_below``; ``mask
+    (n, K)``: only those (the others +inf, −1)."""
+    n, K = q.shape[0], len(caps)
+    lo = np.full((n, K), np.inf)
+    ob = np.full((n, K), -1, np.int16)
+    if n == 0 or K == 0:
+        return lo, ob
+    sel = np.ones((n, K), dtype=bool) if mask is None else mask
+    rows = np.flatnonzero(sel.any(axis=1))
+    if rows.size == 0:
+        return lo, ob
+    A, B = capsule_ends(model, q[rows], caps)  # (r, K, 3)
+    m = sel[rows]
+    c, o, _, _ = capsule_clearance(
+        model.env, A[m], B[m], np.broadcast_to(caps.radius, m.shape)[m],
+        np.broadcast_to(caps.part_ok, m.shape)[m], exact_below,
+    )
+    sub_lo = np.full(m.shape, np.inf)
+    sub_ob = np.full(m.shape, -1, np.int16)
+    sub_lo[m], sub_ob[m] = c, o
+    lo[rows], ob[rows] = sub_lo, sub_ob
+    return lo, ob
+
+
+def _piece_bound(c0: Array, c1: Array, D: Array) -> Array:
+    """Per capsule, a lower bound of its clearance along a piece whose ends have ``c0, c1`` and on
+    which none of its points moves more than ``D`` (all ``(..., K)``): at a fraction t a point is
+    within t·D of where it was at the start and (1 − t)·D of where it is at the end, so the clearance
+    is at least max(c0 − tD, c1 − (1 − t)D) ≥ min(c0, c1, (c0 + c1 − D) / 2)."""
+    with np.errstate(invalid="ignore"):
+        return np.minimum(np.minimum(c0, c1), 0.5 * (c0 + c1 - D))
+
+
+def _refine(
+    model: CollisionModel,
+    caps: Capsules,
+    qa: Array,
+    qb: Array,
+    ca: Array,
+    cb: Array,
+    oa: NDArray[np.int16],
+    ob: NDArray[np.int16],
+    step: float,
+) -> tuple[Array, Array, NDArray[np.int16], NDArray[np.int16]]:
+    """Joint-linear pieces ``qa → qb (P, 6)`` with their ends' capsule clearances ``ca, cb (P, K)``
+    and nearest obstacles ``oa, ob`` -> per piece ``(lower bound of the clearance along it (P,),
+    where along it the worst end lies (P,) in [0, 1], its robot part, its obstacle)``.
+
+    A capsule is decided on a piece when ``_piece_bound`` is positive (clear all along), when an
+    end already touches, or when none of its points moves more than ``step`` along the piece (then
+    the bound stands, as for two samples ``step`` apart). Pieces with an undecided capsule are cut
+    in half (the midpoint evaluated for those capsules only) until everything is decided; a piece
+    found touching anywhere stops there."""
+    P, K = ca.shape
+    low = np.full(P, np.inf)
+    at = np.zeros(P)
+    part = np.full(P, -1, np.int16)
+    obst = np.full(P, -1, np.int16)
+    if P == 0:
+        return low, at, part, obst
+    lever = caps.lever
+    # the work list: leaves of the halving, each a sub-piece [ta, tb] of piece ``own``
+    own = np.arange(P)
+    ta, tb = np.zeros(P), np.ones(P)
+    for _ in range(MAX_HALVINGS + 1):
+        D = np.abs(qb - qa) @ lever.T  # (W, K)
+        bnd = _piece_bound(ca, cb, D)
+        touch: NDArray[np.bool_] = np.asarray((np.minimum(ca, cb) <= 0).any(axis=1))
+        open_ = (bnd <= 0) & (D > step) & ~touch[:, None]  # capsules to decide on halves
+        # what is decided counts for the piece: its smallest bound and where
+        dec = np.where(open_, np.inf, bnd)
+        k = np.argmin(dec, axis=1)
+        w = np.arange(own.size)
+        val = dec[w, k]
+        better = val < low[own]
+        if better.any():
+            # the smallest per piece among this level's leaves
+            order = np.lexsort((val, own))
+            head = order[np.r_[True, own[order][1:] != own[order][:-1]]]
+            head = head[val[head] < low[own[head]]]
+            pk = own[head]
+            kk = k[head]
+            first_end = ca[head, kk] <= cb[head, kk]
+            low[pk] = val[head]
+            at[pk] = np.where(first_end, ta[head], tb[head])
+            part[pk] = caps.index[kk]
+            obst[pk] = np.where(first_end, oa[head, kk], ob[head, kk])
+        go = open_.any(axis=1) & (low[own] > 0)  # a piece already touching needs no more halving
+        if not go.any():
+            break
+        g = np.flatnonzero(go)
+        qm = 0.5 * (qa[g] + qb[g])
+        mask = open_[g]
+        cm, om = capsule_table(model, qm, caps, CAPSULE_RESOLVE, mask)
+        keep_a = np.where(mask, ca[g], np.inf)
+        keep_b = np.where(mask, cb[g], np.inf)
+        tm = 0.5 * (ta[g] + tb[g])
+        qa, qb = np.concatenate([qa[g], qm]), np.concatenate([qm, qb[g]])
+        ca, cb = np.concatenate([keep_a, cm]), np.concatenate([cm, keep_b])
+        oa, ob = np.concatenate([oa[g], om]), np.concatenate([om, ob[g]])
+        ta, tb = np.concatenate([ta[g], tm]), np.concatenate([tm, tb[g]])
+        own = np.concatenate([own[g], own[g]])
+    else:  # pieces still open after MAX_HALVINGS (cannot happen for finite motions): not proven clear
+        low[np.unique(own)] = np.minimum(low[np.unique(own)], 0.0)
+    return low, at, part, obst

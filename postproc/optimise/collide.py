@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+import weakref
 from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any
@@ -215,17 +216,75 @@ def recheck(
     return bool(len(found))
 
 
+class _Proven:
+    """What the checks of one run's plans proved clear, so that a later round (or the safe-motion
+    stage's rechecks) does not check it again: the plan's poses by ``(point, γ index, branch)``
+    with their clearance, the moves between CL points by ``(point, γ index before, γ index at it,
+    branch)``. A pose depends only on these (its twins of A4 / A6 by ±360° place every capsule
+    alike), a move as the controller runs it too. Kept per ``Problem`` (``_proven``)."""
+
+    def __init__(self) -> None:
+        self.pose_keys = np.zeros(0, dtype=np.int64)
+        self.pose_clear = np.zeros(0)
+        self.move_keys = np.zeros(0, dtype=np.int64)
+
+    def poses(self, keys: I64) -> tuple[NDArray[np.bool_], F64]:
+        """``(known (n,), clearance (n,))`` of the poses ``keys``."""
+        if self.pose_keys.size == 0:
+            return np.zeros(keys.size, dtype=bool), np.full(keys.size, np.nan)
+        at = np.minimum(np.searchsorted(self.pose_keys, keys), self.pose_keys.size - 1)
+        known = self.pose_keys[at] == keys
+        return known, np.where(known, self.pose_clear[at], np.nan)
+
+    def add_poses(self, keys: I64, clear: F64) -> None:
+        k = np.concatenate([self.pose_keys, keys])
+        c = np.concatenate([self.pose_clear, clear])
+        k, first = np.unique(k, return_index=True)
+        self.pose_keys, self.pose_clear = k, c[first]
+
+    def moves(self, keys: I64) -> NDArray[np.bool_]:
+        return np.isin(keys, self.move_keys)
+
+    def add_moves(self, keys: I64) -> None:
+        self.move_keys = np.union1d(self.move_keys, keys)
+
+
+_PROVEN: dict[int, tuple[weakref.ref[Problem], _Proven]] = {}
+
+
+def _proven(problem: Problem) -> _Proven:
+    """The memo of ``problem`` (dropped with it)."""
+    hit = _PROVEN.get(id(problem))
+    if hit is not None and hit[0]() is problem:
+        return hit[1]
+    for k in [k for k, (ref, _) in _PROVEN.items() if ref() is None]:
+        del _PROVEN[k]
+    memo = _Proven()
+    _PROVEN[id(problem)] = (weakref.ref(problem), memo)
+    return memo
+
+
 def find(model: CollisionModel, problem: Problem, rows: assemble.Rows, path: I64) -> Found:
     """The colliding choices of a plan: its poses ``rows.q (N, 6)`` (grid indices ``path (N,)``),
     the departures at its reconfiguration points, and the moves between consecutive CL points of a
-    segment (joint-linear; the moves through the clear height are the safe-motion stage's)."""
+    segment (joint-linear; the moves through the clear height are the safe-motion stage's). What an
+    earlier plan of the same problem proved clear is not checked again (``_Proven``)."""
     n = len(problem.toolpath)
+    M = problem.M
+    memo = _proven(problem)
     dep = sorted(rows.departures)
     q_dep = np.array([rows.departures[j][1] for j in dep]).reshape(-1, 6)
-    poses = check_joints(model, np.vstack([rows.q, q_dep]), exact_below=POSE_EXACT)
-    c_pose = poses.clearance[:n].astype(float)
-    c_dep = poses.clearance[n:].astype(float)
+    branch = np.asarray(rows.branch, dtype=np.int64)
+    pose_key = (np.arange(n, dtype=np.int64) * M + path) * 8 + branch
+    known, c_known = memo.poses(pose_key)
+    todo = np.flatnonzero(~known)
+    poses = check_joints(model, np.vstack([rows.q[todo], q_dep]), exact_below=POSE_EXACT)
+    c_pose = c_known.copy()
+    c_pose[todo] = poses.clearance[: todo.size].astype(float)
+    c_dep = poses.clearance[todo.size :].astype(float)
     need = ROOM  # a pose this close is refused too (the sweeps need the room)
+    clear_new = todo[c_pose[todo] > need]
+    memo.add_poses(pose_key[clear_new], c_pose[clear_new])
     bad = np.flatnonzero(c_pose <= need)
     pts = [bad]
     gam = [path[bad]]
@@ -253,25 +312,31 @@ def find(model: CollisionModel, problem: Problem, rows: assemble.Rows, path: I64
         q0 = rows.q[j - 1].copy()
         c0 = c_pose[j - 1].copy()
         g0 = path[j - 1].copy()
+        plain = np.ones(j.size, dtype=bool)  # the move starts at the CL pose (not a departure)
         for i, jd in enumerate(dep):
             at = np.flatnonzero(j - 1 == jd)
             q0[at] = q_dep[i]
             c0[at] = c_dep[i]
             g0[at] = gi[i] % problem.M
+            plain[at] = False
         q1, c1 = rows.q[j], c_pose[j]
-        both = (c0 > need) & (c1 > need)
+        move_key = ((j * M + g0) * M + path[j]) * 8 + branch[j]
+        both = (c0 > need) & (c1 > need) & ~(plain & memo.moves(move_key))
         j, q0, q1, c0, c1, g0 = j[both], q0[both], q1[both], c0[both], c1[both], g0[both]
+        plain, move_key = plain[both], move_key[both]
         D = np.abs(q1 - q0) @ model.reach
         unsure = 0.5 * (c0 + c1 - D) <= 0  # clear all along otherwise (docs/collision.md, Moves)
+        memo.add_moves(move_key[plain & ~unsure])
         if unsure.any():
             g1 = path[j[unsure]]
             sc = _lin_sweep(problem, model, j[unsure], g0[unsure], g1, q0[unsure])
             bad_mv = sc <= 0
-            hit = j[unsure][bad_mv]
-            pts.append(hit)
-            gam.append(path[hit])
-            br.append(rows.branch[hit])
-            mv.append(np.ones(hit.size, dtype=bool))
+            memo.add_moves(move_key[unsure][plain[unsure] & ~bad_mv])
+            into = j[unsure][bad_mv]
+            pts.append(into)
+            gam.append(path[into])
+            br.append(rows.branch[into])
+            mv.append(np.ones(into.size, dtype=bool))
             prev.append(g0[unsure][bad_mv])
             q_from.append(q0[unsure][bad_mv])
     point = np.concatenate(pts).astype(np.int64)
