@@ -247,7 +247,7 @@ def timed_pair(tp: object, cell_path: Path, repeats: int, profile: Path | None =
                 info = {k: col.get(k) for k in ("rounds", "checked_candidates", "colliding_candidates",
                                                  "points_avoided", "moves_avoided", "seconds")}
                 info["motion_min_clearance_mm"] = col.get("motion_min_clearance_mm")
-                info["motion_violations"] = len(plan.motion.get("violations", ()))
+                info["motion_violations"] = plan.motion.get("violations")
             print(f"  {label} obstacles: {dt:.1f} s", flush=True)
     t_without, t_with = min(times["without"]), min(times["with"])
     return {

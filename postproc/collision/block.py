@@ -36,6 +36,7 @@ def _pair_bounds(
     caps: Capsules,
     exact_below: float,
     mask: NDArray[np.bool_] | None = None,
+    decide: bool = False,
 ) -> tuple[Array, Array, NDArray[np.int16], NDArray[np.int16]]:
     """Per pose and capsule, for ends ``A, B (n, K, 3)``: ``(lower (n, K), upper (n, K), obstacle of
     the lower, obstacle of the upper (n, K))``; ``mask (n, K)``: only those pairs (the others: −inf,
@@ -50,7 +51,7 @@ def _pair_bounds(
     sel = np.ones((n, K), dtype=bool) if mask is None else mask
     r = np.broadcast_to(caps.radius, (n, K))[sel]
     ok = np.broadcast_to(caps.part_ok, (n, K))[sel]
-    c, o, u, w = capsule_clearance(model.env, A[sel], B[sel], r, ok, exact_below)
+    c, o, u, w = capsule_clearance(model.env, A[sel], B[sel], r, ok, exact_below, decide)
     lo[sel], hi[sel], ob[sel], oh[sel] = c, u, o, w
     return lo, hi, ob, oh
 
@@ -61,6 +62,7 @@ def _coherent(
     q: Array,
     need: NDArray[np.bool_],
     exact_below: float,
+    decide: bool = False,
 ) -> tuple[Array, NDArray[np.int16], NDArray[np.int16]]:
     """A group of capsules over rows of the γ grid: ``q (G, M, 6)`` the joint values that place
     them, ``need (G, M)`` which to answer. The capsules are placed everywhere (cheap); every
@@ -72,6 +74,9 @@ def _coherent(
     bounds do not already clear. -> per (g, m): clearance, part, obstacle."""
     G, M = need.shape
     K = len(caps)
+    # an upper bound at or below the threshold decides too (``decide``, or 0 deciding collision)
+    decisive = decide or exact_below <= 0
+    contact = exact_below if decide else 0.0
     clear = np.full((G, M), np.inf)
     part = np.full((G, M), -1, np.int16)
     obst = np.full((G, M), -1, np.int16)
@@ -92,7 +97,7 @@ def _coherent(
         if idx.size == 0:
             return
         mask = lo[idx] < exact_below  # capsules already clear by their bounds are not evaluated
-        e_lo, e_hi, e_ob, e_oh = _pair_bounds(model, A[idx], B[idx], caps, exact_below, mask)
+        e_lo, e_hi, e_ob, e_oh = _pair_bounds(model, A[idx], B[idx], caps, exact_below, mask, decide)
         lo[idx] = np.where(mask, e_lo, lo[idx])
         hi[idx] = np.where(mask, e_hi, hi[idx])
         ob[idx] = np.where(mask, e_ob, ob[idx])
@@ -122,7 +127,7 @@ def _coherent(
             lower_hi = cand_hi < hi[r_]
             hi[r_] = np.where(lower_hi, cand_hi, hi[r_])
             oh[r_] = np.where(lower_hi, oh[n_], oh[r_])
-        decided = (lo[p].min(axis=1) >= exact_below) | ((hi[p].min(axis=1) <= 0) & (exact_below <= 0))
+        decided = (lo[p].min(axis=1) >= exact_below) | ((hi[p].min(axis=1) <= contact) & decisive)
         pending[p[decided]] = False
         stride //= 2
         evaluate(np.flatnonzero(pending & (mi % stride == 0)))  # halfway between: stride / 2
@@ -138,7 +143,7 @@ def _coherent(
 
 
 def check_block(
-    model: CollisionModel, q: Array, check: NDArray[np.bool_], exact_below: float = 0.0
+    model: CollisionModel, q: Array, check: NDArray[np.bool_], exact_below: float = 0.0, decide: bool = False
 ) -> Clearance:
     """The optimiser's block: ``q (8, 6, P, M)`` controller values of the 8 IK branches at P points ×
     M γ (a periodic grid over [−π, π); branch order ``kinematics.BRANCH_LABELS``: branches 2a and
@@ -149,7 +154,9 @@ def check_block(
     the arm capsules once per (arm solution, point, γ), the rest per candidate, and in each only
     every ``STRIDE``-th γ in full (``_coherent``). ``exact_below`` (default 0): resolve clearances
     below this; 0 decides collision and stops at the first positive bound, which is what the search
-    needs (a reason code)."""
+    needs (a reason code). ``decide``: only the decision at ``exact_below`` is wanted (a candidate
+    is answered as soon as a bound puts it above, or an upper bound at or below it; a clearance
+    at or below ``exact_below`` is then a lower bound, not resolved)."""
     nb, _, P, M = q.shape
     chk = np.asarray(check, dtype=bool) & np.isfinite(q).all(axis=1)
     shape = (nb, P, M)
@@ -164,28 +171,30 @@ def check_block(
     bi, pi, mi = np.nonzero(chk)  # the candidates to answer
     items: list[tuple[Array, NDArray[np.int16], NDArray[np.int16]]] = []
     if len(groups["static"]):  # the base: one pose for all
-        st = group_clearance(model, np.zeros((1, 6)), groups["static"], exact_below)
+        st = group_clearance(model, np.zeros((1, 6)), groups["static"], exact_below, decide)
         items.append(tuple(np.full(bi.size, x[0], dtype=x.dtype) for x in st))  # type: ignore[arg-type]
-    c, p_, o = _coherent(model, groups["arm"], q_arm.reshape(-1, M, 6), arm_any.reshape(-1, M), exact_below)
+    c, p_, o = _coherent(
+        model, groups["arm"], q_arm.reshape(-1, M, 6), arm_any.reshape(-1, M), exact_below, decide
+    )
     rows = (bi // 2) * P + pi
     items.append((c[rows, mi], p_[rows, mi], o[rows, mi]))
     # the flange (and the tcp) is the same for every branch of a (point, γ)
     pm_any: NDArray[np.bool_] = np.asarray(chk.any(axis=0))  # (P, M)
     first = np.argmax(chk, axis=0)  # (P, M) a branch that is checked there
     q_pm = np.take_along_axis(qq, first[None, :, :, None], axis=0)[0]  # (P, M, 6)
-    c, p_, o = _coherent(model, groups["flange"], q_pm, pm_any, exact_below)
+    c, p_, o = _coherent(model, groups["flange"], q_pm, pm_any, exact_below, decide)
     items.append((c[pi, mi], p_[pi, mi], o[pi, mi]))
     # the tool axis is the same for every γ of a point
     has: NDArray[np.bool_] = np.asarray(pm_any.any(axis=1))
     if len(groups["axis"]) and has.any():
         pp = np.flatnonzero(has)
         mm = np.argmax(pm_any[pp], axis=1)
-        ax = group_clearance(model, q_pm[pp, mm], groups["axis"], exact_below)
+        ax = group_clearance(model, q_pm[pp, mm], groups["axis"], exact_below, decide)
         full = spread(ax, (pp,), (P,))
         items.append((full[0][pi], full[1][pi].astype(np.int16), full[2][pi].astype(np.int16)))
     if len(groups["branch"]):
         qb = qq.reshape(-1, M, 6)
-        c, p_, o = _coherent(model, groups["branch"], qb, chk.reshape(-1, M), exact_below)
+        c, p_, o = _coherent(model, groups["branch"], qb, chk.reshape(-1, M), exact_below, decide)
         rows = bi * P + pi
         items.append((c[rows, mi], p_[rows, mi], o[rows, mi]))
     cs = np.stack([it[0] for it in items])  # (G, n)

@@ -216,5 +216,6 @@ def build_field(
 def _is_closed(F: NDArray[np.int64]) -> bool:
     """Every edge is shared by exactly two triangles (a closed, manifold surface)."""
     e = np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1)
-    _, counts = np.unique(e, axis=0, return_counts=True)
+    key = e[:, 0] * (int(F.max()) + 1) + e[:, 1]  # one integer per undirected edge (a 1-D sort)
+    _, counts = np.unique(key, return_counts=True)
     return bool(np.all(counts == 2))

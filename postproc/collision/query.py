@@ -110,6 +110,7 @@ def capsule_clearance(
     radius: Array,
     part_ok: NDArray[np.bool_],
     exact_below: float = EXACT_BELOW,
+    decide: bool = False,
 ) -> tuple[Array, NDArray[np.int16], Array, NDArray[np.int16]]:
     """``a, b (n, 3)`` m capsule segments in the base frame, ``radius (n,)``, ``part_ok (n,)`` (may
     touch the part) -> ``(clearance (n,) m, obstacle (n,) int16, upper (n,) m, its obstacle (n,))``:
@@ -117,7 +118,8 @@ def capsule_clearance(
     against (+inf and −1 when none), and an upper bound of it (+inf where the phases stopped before
     one was known) with the obstacle that gives it. Each phase stops as soon as its bound reaches
     ``exact_below`` (0: decide collision only, the fastest; the value is then resolved only where
-    it is ≤ 0)."""
+    it is ≤ 0). ``decide``: the same decision at ``exact_below`` instead of 0 (a mesh stops
+    refining where an upper bound shows the clearance at or below it)."""
     n = a.shape[0]
     best = np.full(n, np.inf)
     upper = np.full(n, np.inf)
@@ -167,9 +169,8 @@ def capsule_clearance(
             if near.size:
                 # thresholds on the segment's distance: the capsule's clearance plus its radius
                 rn = r[near]
-                lo_f, hi_f = _field_bound(
-                    f, ca[near], cb[near], exact_below + rn, rn if exact_below <= 0 else None
-                )
+                contact = rn + exact_below if decide else (rn if exact_below <= 0 else None)
+                lo_f, hi_f = _field_bound(f, ca[near], cb[near], exact_below + rn, contact)
                 val[near] = np.maximum(val[near], lo_f - r[near])
                 ub[near] = hi_f - r[near]
         better = val < best[idx]
@@ -182,10 +183,10 @@ def capsule_clearance(
 
 
 def group_clearance(
-    model: CollisionModel, q: Array, caps: Capsules, exact_below: float = EXACT_BELOW
+    model: CollisionModel, q: Array, caps: Capsules, exact_below: float = EXACT_BELOW, decide: bool = False
 ) -> tuple[Array, NDArray[np.int16], NDArray[np.int16]]:
     """Min clearance over a group's capsules for joint values ``q (n, 6)`` -> (clearance (n,),
-    part, obstacle)."""
+    part, obstacle); ``decide`` as in ``capsule_clearance``."""
     n, K = q.shape[0], len(caps)
     if K == 0 or n == 0:
         return np.full(n, np.inf), np.full(n, -1, np.int16), np.full(n, -1, np.int16)
@@ -197,6 +198,7 @@ def group_clearance(
         np.tile(caps.radius, n),
         np.tile(caps.part_ok, n),
         exact_below,
+        decide,
     )
     c, o = c.reshape(n, K), o.reshape(n, K)
     k = np.argmin(c, axis=1)

@@ -227,10 +227,11 @@ def check_paths(
     kinematics), joint-linear between samples -> ``SweepClearance`` of shape ``(K,)``.
 
     Capsule by capsule (``capsule_table``): a path whose ends keep each capsule clear by more than
-    half of that capsule's motion along the whole path is clear all along; in the others, each piece
-    between two samples is decided the same way, and a piece still undecided is cut in half in
-    joint space, down to pieces along which no capsule point moves more than ``step``
-    (``_refine``: the bound of ``check_joint_moves``, but capsule by capsule and only where needed)."""
+    half of that capsule's motion along the whole path is clear all along; in the others, the
+    capsules that this leaves open are checked at every sample, each piece between two samples is
+    decided the same way, and a piece still undecided is cut in half in joint space, down to pieces
+    along which no capsule point moves more than ``step`` (``_refine``: the bound of
+    ``check_joint_moves``, but capsule by capsule and only where needed)."""
     s = default_step(model) if step is None else float(step)
     q = np.asarray(q, dtype=float)
     first = np.asarray(first, dtype=np.int64)
@@ -251,7 +252,10 @@ def check_paths(
     dq[first] = 0.0  # no travel into a path's first sample
     travel_q = np.zeros((K, 6))
     np.add.at(travel_q, owner, dq)
-    ends_c, ends_o = capsule_table(model, np.concatenate([q[first], q[last]]), caps, CAPSULE_RESOLVE)
+    # the ends, each pose once (consecutive paths of a program share them)
+    ends, back = np.unique(np.concatenate([q[first], q[last]]), axis=0, return_inverse=True)
+    ends_c, ends_o = capsule_table(model, ends, caps, CAPSULE_RESOLVE)
+    ends_c, ends_o = ends_c[back.ravel()], ends_o[back.ravel()]
     c0, c1 = ends_c[:K], ends_c[K:]
     bound = _piece_bound(c0, c1, travel_q @ caps.lever.T)  # (K, caps)
     kb = np.argmin(bound, axis=1)
@@ -261,11 +265,13 @@ def check_paths(
     out_at = np.where(pick0, 0.0, 1.0)
     out_p = np.where(np.isfinite(out_c), caps.index[kb], -1).astype(np.int16)
     out_o = np.where(pick0, ends_o[:K][rk, kb], ends_o[K:][rk, kb]).astype(np.int16)
-    todo = np.flatnonzero(~(out_c > 0) & (count > 1))
+    todo = np.flatnonzero(~(out_c > 0.5 * s) & (count > 1))
     if todo.size == 0:
         return SweepClearance(out_c, out_at, out_p, out_o, samples, np.ones(K, dtype=bool))
     rows = np.concatenate([np.arange(first[k], first[k] + count[k]) for k in todo.tolist()])
-    C, O = capsule_table(model, q[rows], caps, CAPSULE_RESOLVE)
+    # at the samples, only the capsules the whole path's bound leaves open (the others stay clear)
+    open_caps = bound <= 0.5 * s  # (K, caps)
+    C, O = capsule_table(model, q[rows], caps, CAPSULE_RESOLVE, open_caps[owner[rows]])
     at_row = np.full(q.shape[0], -1, dtype=np.int64)
     at_row[rows] = np.arange(rows.size)
     pieces = rows[np.isin(rows, first, invert=True)]  # pieces (i−1 → i) of the paths to decide
@@ -358,11 +364,11 @@ def _refine(
     and nearest obstacles ``oa, ob`` -> per piece ``(lower bound of the clearance along it (P,),
     where along it the worst end lies (P,) in [0, 1], its robot part, its obstacle)``.
 
-    A capsule is decided on a piece when ``_piece_bound`` is positive (clear all along), when an
-    end already touches, or when none of its points moves more than ``step`` along the piece (then
-    the bound stands, as for two samples ``step`` apart). Pieces with an undecided capsule are cut
-    in half (the midpoint evaluated for those capsules only) until everything is decided; a piece
-    found touching anywhere stops there."""
+    A capsule is decided on a piece when ``_piece_bound`` exceeds half a ``step`` (clear all
+    along), when an end already touches, or when none of its points moves more than ``step`` along
+    the piece (then the bound stands, as for two samples ``step`` apart). Pieces with an undecided
+    capsule are cut in half (the midpoint evaluated for those capsules only) until everything is
+    decided; a piece found touching anywhere stops there."""
     P, K = ca.shape
     low = np.full(P, np.inf)
     at = np.zeros(P)
@@ -378,7 +384,9 @@ def _refine(
         D = np.abs(qb - qa) @ lever.T  # (W, K)
         bnd = _piece_bound(ca, cb, D)
         touch: NDArray[np.bool_] = np.asarray((np.minimum(ca, cb) <= 0).any(axis=1))
-        open_ = (bnd <= 0) & (D > step) & ~touch[:, None]  # capsules to decide on halves
+        # capsules to decide on halves: not proven clear by more than half a step (the resolution
+        # of ``check_joint_moves``' samples), while their motion along the piece exceeds a step
+        open_ = (bnd <= 0.5 * step) & (D > step) & ~touch[:, None]
         # what is decided counts for the piece: its smallest bound and where
         dec = np.where(open_, np.inf, bnd)
         k = np.argmin(dec, axis=1)

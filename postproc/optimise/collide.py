@@ -19,8 +19,9 @@ optimisation, and almost all of them are far from where the plan goes. So the ch
    the colliding points are checked at every γ and branch; a plan still colliding after
    ``MAX_ROUNDS`` is refused (``UnreachableError``, naming the points and the objects).
 
-``avoid(problem, store, timings) -> Avoidance`` runs the rounds before the safe-motion stage
-(``safe.plan_motion``, whose rounds call ``recheck`` on their own plans),
+``avoid(problem, store, timings) -> (Avoidance, Solved)`` runs the rounds before the safe-motion
+stage (``safe.plan_motion``, which starts from the segments the last round solved and whose rounds
+call ``recheck`` on their own plans),
 which then plans the moves between the cuts on the cleared store; the motion checker checks those
 moves and the executed CL motion against the same model (``postproc.motion.check``).
 ``summary(plan, avoidance)`` gives the report's figures: the smallest clearance per object along the
@@ -111,13 +112,15 @@ class Found:
         return int(self.point.size)
 
 
-def avoid(problem: Problem, store: CandidateStore, timings: Timings) -> Avoidance:
+def avoid(problem: Problem, store: CandidateStore, timings: Timings) -> tuple[Avoidance, choose.Solved]:
     """The lazy rounds (module docstring) on the candidate ``store``; a no-op without obstacles.
-    Raises ``UnreachableError`` when no clear plan exists (the programme's own error, which names
-    collisions as a reason) or the plan still collides after ``MAX_ROUNDS``."""
+    -> ``(what they did, the segments their last round solved on the store as it now is)`` (the
+    safe-motion stage starts from those). Raises ``UnreachableError`` when no clear plan exists
+    (the programme's own error, which names collisions as a reason) or the plan still collides
+    after ``MAX_ROUNDS``."""
     model = cache.model_for(problem.cell, problem.toolpath)
     if model is None or len(problem.toolpath) == 0:
-        return Avoidance(enabled=model is not None)
+        return Avoidance(enabled=model is not None), {}
     t_start = time.perf_counter()
     segs = problem.segments()
     solved: choose.Solved = {}
@@ -177,6 +180,8 @@ def avoid(problem: Problem, store: CandidateStore, timings: Timings) -> Avoidanc
         _refuse(problem, found)
     notes = _warnings(marked_points, n_moves)
     del colliding  # counted with repeats; the store holds the marks
+    if store.mask_edits != edits:
+        solved = {}
     return Avoidance(
         enabled=True,
         rounds=rounds,
@@ -187,7 +192,7 @@ def avoid(problem: Problem, store: CandidateStore, timings: Timings) -> Avoidanc
         pairs=dict(pairs),
         seconds=time.perf_counter() - t_start,
         warnings=tuple(notes),
-    )
+    ), solved
 
 
 def recheck(
@@ -501,7 +506,7 @@ def _check_rows(
         check = (reason == Reason.FEASIBLE) & branches[:, lo:hi, None]
         checked += int(check.sum())
         need = ROOM
-        res = check_block(model, q, check, exact_below=need)
+        res = check_block(model, q, check, exact_below=need, decide=True)  # marked at <= ROOM
         col = (res.clearance <= need) & check
         hit[:, lo:hi] = col
         if not col.any():

@@ -61,10 +61,12 @@ def plan_motion(
     *,
     timings: Timings | None = None,
     progress: Progress | None = None,
+    solved: choose.Solved | None = None,
 ) -> SafeMotion:
     """The rounds of the module docstring: ``choose`` -> ``choose.final_paths`` -> ``assemble.rows``
     -> ``assemble.build_transitions`` -> ``assemble.assemble`` -> the motion check, until the moves
-    between the CL motions are safe or nothing more can be dropped."""
+    between the CL motions are safe or nothing more can be dropped. ``solved``: segments already
+    solved on the store as it is (``collide.avoid``'s last round), not solved again."""
     timings = Timings() if timings is None else timings
     warnings = list(problem.warnings)
     soft = set(problem.candidates.tolist())
@@ -75,7 +77,7 @@ def plan_motion(
     choice: choose.Choice | None = None
     rows: assemble.Rows | None = None
     final: choose.FinalPaths | None = None
-    solved: choose.Solved = {}  # segments solved in earlier rounds, by (lo, hi, branch)
+    solved = {} if solved is None else solved  # segments solved in earlier rounds, by (lo, hi, branch)
     verified: set[bytes] = set()  # transitions the checker passed (their moves, as bytes)
     edits = store.mask_edits
     for rnd in range(MAX_ROUNDS):
