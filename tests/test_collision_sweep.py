@@ -53,9 +53,10 @@ def test_a_wall_between_two_free_poses_is_found_however_thin(wall_mm: float) -> 
     assert sweep.clearance[0] <= 0
     assert 0.3 < sweep.at[0] < 0.7
     assert model.env.names[sweep.obstacle[0]] == "wall"
-    # the samples are spaced by the margin: no capsule point moves more than 5 mm between two
+    # halved where needed only: never more poses than samples spaced by the margin (no capsule
+    # point moving more than 5 mm between two), and far fewer here
     n = joint_move_samples(model, Q0[None], Q1[None], 0.005)[0]
-    assert sweep.samples[0] == n and n > np.abs(Q1 - Q0).sum() * 1.0 / 0.005
+    assert 2 < sweep.samples[0] < n / 4
 
 
 def test_a_free_move_stays_free_and_the_margin_is_kept() -> None:
@@ -141,7 +142,8 @@ def test_a_path_of_few_samples_through_a_thin_wall_is_found_between_its_samples(
 
 def test_paths_are_never_called_clear_where_dense_samples_touch() -> None:
     """Random joint paths near a box: the adaptive bound never says clear where poses sampled
-    0.2 mm of capsule motion apart find a contact, and it is never above their smallest clearance."""
+    0.2 mm of capsule motion apart find a contact, and a positive bound is never above their
+    smallest clearance."""
     robot = _cell(60.0, [0.0, 0.0, 0.0]).robot  # type: ignore[attr-defined]
     mid = K.fk(robot, (Q0 + Q1)[None] / 2)[0, :3, 3]
     model = prepare(_cell(60.0, list((mid + [0.0, 0.0, -0.25]) * 1000)))
@@ -161,4 +163,24 @@ def test_paths_are_never_called_clear_where_dense_samples_touch() -> None:
         dense[k] = float(check_joints(model, pts, exact_below=1.0).clearance.min())
     assert np.any(dense <= 0) and np.any(dense > 0), "the case has both kinds"
     assert not np.any((sw.clearance > 0) & (dense <= 0))
-    assert np.all(sw.clearance <= dense + 1e-9)
+    clear = sw.clearance > 0  # a positive bound is a bound: never above the dense samples' smallest
+    assert np.all(sw.clearance[clear] <= dense[clear] + 1e-9)
+
+
+def test_joint_moves_are_never_called_clear_where_dense_samples_touch() -> None:
+    robot = _cell(60.0, [0.0, 0.0, 0.0]).robot  # type: ignore[attr-defined]
+    mid = K.fk(robot, (Q0 + Q1)[None] / 2)[0, :3, 3]
+    model = prepare(_cell(60.0, list((mid + [0.0, 0.0, -0.25]) * 1000)))
+    rng = np.random.default_rng(11)
+    a = Q0 + rng.uniform(0, 1, (60, 1)) * (Q1 - Q0) + rng.normal(0, 0.05, (60, 6))
+    b = a + rng.normal(0, 0.08, (60, 6))
+    sw = check_joint_moves(model, a, b)
+    cnt = joint_move_samples(model, a, b, 0.0002)
+    dense = np.array(
+        [check_joints(model, x + np.linspace(0, 1, c)[:, None] * (y - x), exact_below=1.0).clearance.min()
+         for x, y, c in zip(a, b, cnt, strict=True)]
+    )
+    assert np.any(dense <= 0) and np.any(dense > 0), "the case has both kinds"
+    assert not np.any((sw.clearance > 0) & (dense <= 0))
+    clear = sw.clearance > 0  # a positive bound is a bound: never above the dense samples' smallest
+    assert np.all(sw.clearance[clear] <= dense[clear] + 1e-9)

@@ -1,15 +1,14 @@
 """Collision checks along a motion, not only at its ends (the moves between CL points, the joint moves
 of the safe-motion work).
 
-* ``check_joint_moves(model, q0, q1)``: joint-linear moves (what a PTP / MoveAbsJ does). A move
-  whose two ends are clear by more than half its largest motion is clear all along and is not
-  sampled. Otherwise: a joint
-  step Δq moves every point of a capsule by at most ``Σ_i |Δq_i| · reach_i`` (``reach``: a bound of
-  the distance of any capsule from joint axis i), so samples with at most ``step`` of motion between
-  them leave nothing unchecked once each sample's clearance is reduced by ``step / 2``: a point that
-  moves by at most ``step`` between two samples is never farther than ``step / 2`` from where it is
-  at one of them. ``step`` defaults to the smallest obstacle margin, so nothing thinner than the
-  margin can slip between two samples.
+* ``check_joint_moves(model, q0, q1)``: joint-linear moves (what a PTP / MoveAbsJ does). A joint
+  step Δq moves every point of capsule k by at most ``Σ_i |Δq_i| · lever[k, i]`` (``lever``: a
+  bound of the capsule's distance from joint axis i), so a move whose ends keep each capsule clear
+  by more than half of that capsule's motion is clear all along (a pose at t has moved at most t·D
+  from q0 and (1 − t)·D from q1). Capsule by capsule, the moves this leaves open are cut in half
+  in joint space, and the halves again, until each capsule is decided or moves no more than ``step``
+  along its piece; such a piece is then bounded as two samples ``step`` apart, so nothing thinner
+  than ``step`` can slip between them. ``step`` defaults to the smallest obstacle margin.
 * ``check_tool_move(model, T0, T1, q_start)``: a straight tool motion (LIN / MoveL: the tool tip on a
   line, the orientation turning about one axis), sampled so that no tool point moves by more than
   ``step`` between samples, solved on the branch of ``q_start``; between samples the arm moves
@@ -24,13 +23,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from postproc.collision.model import GROUPS, Capsules, CollisionModel
-from postproc.collision.query import capsule_clearance, capsule_ends, check_joints
+from postproc.collision.query import capsule_clearance, capsule_ends
 from postproc.robot import kinematics as K
 
 Array = NDArray[np.float64]
 MAX_SAMPLES = 200_000  # per call: a move that would need more is refused (ValueError)
-#: m: ``check_paths`` resolves each capsule's clearance up to this at its samples (a piece is proven
-#: clear where both its ends keep every capsule clear by more than half of the capsule's motion)
+#: m: the sweeps resolve each capsule's clearance up to this (or their step, if larger) at their
+#: samples (a piece is proven clear where its ends keep every capsule clear by more than half of
+#: the capsule's motion along it)
 CAPSULE_RESOLVE = 0.02
 MAX_HALVINGS = 40  # of a piece in ``_refine``: far more than any finite motion needs down to ``step``
 
@@ -77,56 +77,30 @@ def check_joint_moves(
     if s <= 0:
         raise ValueError("the sweep step must be positive")
     n = a.shape[0]
-    # the ends first: a move whose ends are clear by more than half its largest motion is clear all
-    # along (a pose at t has moved at most t·D from q0 and (1 − t)·D from q1)
-    ends = check_joints(model, np.concatenate([a, b]), exact_below=s)
-    c0, c1 = ends.clearance[:n].astype(float), ends.clearance[n:].astype(float)
-    D = np.abs(b - a) @ model.reach
-    bound = 0.5 * (c0 + c1 - D)
-    out_c = np.minimum(bound, np.minimum(c0, c1))
-    first = c0 <= c1
-    out_at = np.where(first, 0.0, 1.0)
-    out_p = np.where(first, ends.part[:n], ends.part[n:]).astype(np.int16)
-    out_o = np.where(first, ends.obstacle[:n], ends.obstacle[n:]).astype(np.int16)
-    count = np.full(n, 2, dtype=np.int64)
-    todo = np.flatnonzero(~(bound > 0.5 * s))
-    if todo.size:
-        cnt = joint_move_samples(model, a[todo], b[todo], s)
-        total = int(cnt.sum())
+    caps = all_capsules(model)
+    ends, back = np.unique(np.concatenate([a, b]), axis=0, return_inverse=True)  # each pose once
+    C, O = capsule_table(model, ends, caps, max(CAPSULE_RESOLVE, s))
+    C, O = C[back.ravel()], O[back.ravel()]
+    c0, c1, o0, o1 = C[:n], C[n:], O[:n], O[n:]
+    # a move whose ends keep every capsule clear by more than half its motion is clear all along;
+    # the others are halved where needed (``_refine``), never finer than ``step`` of capsule motion
+    open_ = (_piece_bound(c0, c1, np.abs(b - a) @ caps.lever.T) <= 0.5 * s).any(axis=1)
+    open_ &= ~(np.minimum(c0, c1) <= 0).any(axis=1)
+    if open_.any():
+        total = int(joint_move_samples(model, a[open_], b[open_], s).sum())
         if total > MAX_SAMPLES:
             raise ValueError(
                 f"the moves need {total} samples at {s * 1000:g} mm (limit {MAX_SAMPLES}): split them"
             )
-        owner = np.repeat(np.arange(todo.size), cnt)
-        start = np.cumsum(cnt) - cnt
-        t = (np.arange(total) - start[owner]) / (cnt[owner] - 1)
-        q = a[todo][owner] + t[:, None] * (b - a)[todo][owner]
-        res = check_joints(model, q, exact_below=s)  # the verdict; larger clearances stay lower bounds
-        c = res.clearance.astype(float)
-        worst = _argmin_per_group(c, start, cnt)
-        out_c[todo] = c[worst] - 0.5 * s
-        out_at[todo] = t[worst]
-        out_p[todo] = res.part[worst]
-        out_o[todo] = res.obstacle[worst]
-        count[todo] = cnt
+    low, at, part, obst, evals = _refine(model, caps, a, b, c0, c1, o0, o1, s)
     return SweepClearance(
-        clearance=out_c,
-        at=out_at,
-        part=out_p,
-        obstacle=out_o,
-        samples=count,
+        clearance=low,
+        at=at,
+        part=part,
+        obstacle=obst,
+        samples=2 + evals,
         reachable=np.ones(n, dtype=bool),
     )
-
-
-def _argmin_per_group(values: Array, start: NDArray[np.int64], count: NDArray[np.int64]) -> NDArray[np.int64]:
-    """Index of the smallest value in each contiguous group ``[start, start + count)``."""
-    mins = np.minimum.reduceat(values, start)
-    owner = np.repeat(np.arange(start.size), count)
-    hit = np.flatnonzero(values == mins[owner])
-    first = np.full(start.size, -1, dtype=np.int64)
-    first[owner[hit][::-1]] = hit[::-1]  # the first hit of each group wins
-    return first
 
 
 def _slerp_rotations(R0: Array, R1: Array, t: Array) -> Array:
@@ -254,7 +228,7 @@ def check_paths(
     np.add.at(travel_q, owner, dq)
     # the ends, each pose once (consecutive paths of a program share them)
     ends, back = np.unique(np.concatenate([q[first], q[last]]), axis=0, return_inverse=True)
-    ends_c, ends_o = capsule_table(model, ends, caps, CAPSULE_RESOLVE)
+    ends_c, ends_o = capsule_table(model, ends, caps, max(CAPSULE_RESOLVE, s))
     ends_c, ends_o = ends_c[back.ravel()], ends_o[back.ravel()]
     c0, c1 = ends_c[:K], ends_c[K:]
     bound = _piece_bound(c0, c1, travel_q @ caps.lever.T)  # (K, caps)
@@ -271,12 +245,12 @@ def check_paths(
     rows = np.concatenate([np.arange(first[k], first[k] + count[k]) for k in todo.tolist()])
     # at the samples, only the capsules the whole path's bound leaves open (the others stay clear)
     open_caps = bound <= 0.5 * s  # (K, caps)
-    C, O = capsule_table(model, q[rows], caps, CAPSULE_RESOLVE, open_caps[owner[rows]])
+    C, O = capsule_table(model, q[rows], caps, max(CAPSULE_RESOLVE, s), open_caps[owner[rows]])
     at_row = np.full(q.shape[0], -1, dtype=np.int64)
     at_row[rows] = np.arange(rows.size)
     pieces = rows[np.isin(rows, first, invert=True)]  # pieces (i−1 → i) of the paths to decide
     ia, ib = at_row[pieces - 1], at_row[pieces]
-    low, at, part, obst = _refine(model, caps, q[pieces - 1], q[pieces], C[ia], C[ib], O[ia], O[ib], s)
+    low, at, part, obst, _ = _refine(model, caps, q[pieces - 1], q[pieces], C[ia], C[ib], O[ia], O[ib], s)
     piece_owner = owner[pieces]
     worst = np.full(K, np.inf)
     np.minimum.at(worst, piece_owner, low)
@@ -359,10 +333,11 @@ def _refine(
     oa: NDArray[np.int16],
     ob: NDArray[np.int16],
     step: float,
-) -> tuple[Array, Array, NDArray[np.int16], NDArray[np.int16]]:
+) -> tuple[Array, Array, NDArray[np.int16], NDArray[np.int16], NDArray[np.int64]]:
     """Joint-linear pieces ``qa → qb (P, 6)`` with their ends' capsule clearances ``ca, cb (P, K)``
     and nearest obstacles ``oa, ob`` -> per piece ``(lower bound of the clearance along it (P,),
-    where along it the worst end lies (P,) in [0, 1], its robot part, its obstacle)``.
+    where along it the worst end lies (P,) in [0, 1], its robot part, its obstacle, the poses
+    evaluated between its ends)``.
 
     A capsule is decided on a piece when ``_piece_bound`` exceeds half a ``step`` (clear all
     along), when an end already touches, or when none of its points moves more than ``step`` along
@@ -374,8 +349,9 @@ def _refine(
     at = np.zeros(P)
     part = np.full(P, -1, np.int16)
     obst = np.full(P, -1, np.int16)
+    evals = np.zeros(P, dtype=np.int64)
     if P == 0:
-        return low, at, part, obst
+        return low, at, part, obst, evals
     lever = caps.lever
     # the work list: leaves of the halving, each a sub-piece [ta, tb] of piece ``own``
     own = np.arange(P)
@@ -387,8 +363,9 @@ def _refine(
         # capsules to decide on halves: not proven clear by more than half a step (the resolution
         # of ``check_joint_moves``' samples), while their motion along the piece exceeds a step
         open_ = (bnd <= 0.5 * step) & (D > step) & ~touch[:, None]
-        # what is decided counts for the piece: its smallest bound and where
-        dec = np.where(open_, np.inf, bnd)
+        # what is decided counts for the piece: its smallest bound and where (a leaf that touches at
+        # an end: the clearances there, which name what touches, not the other capsules' bounds)
+        dec = np.where(touch[:, None], np.minimum(ca, cb), np.where(open_, np.inf, bnd))
         k = np.argmin(dec, axis=1)
         w = np.arange(own.size)
         val = dec[w, k]
@@ -409,9 +386,10 @@ def _refine(
         if not go.any():
             break
         g = np.flatnonzero(go)
+        np.add.at(evals, own[g], 1)
         qm = 0.5 * (qa[g] + qb[g])
         mask = open_[g]
-        cm, om = capsule_table(model, qm, caps, CAPSULE_RESOLVE, mask)
+        cm, om = capsule_table(model, qm, caps, max(CAPSULE_RESOLVE, step), mask)
         keep_a = np.where(mask, ca[g], np.inf)
         keep_b = np.where(mask, cb[g], np.inf)
         tm = 0.5 * (ta[g] + tb[g])
@@ -422,4 +400,4 @@ def _refine(
         own = np.concatenate([own[g], own[g]])
     else:  # pieces still open after MAX_HALVINGS (cannot happen for finite motions): not proven clear
         low[np.unique(own)] = np.minimum(low[np.unique(own)], 0.0)
-    return low, at, part, obst
+    return low, at, part, obst, evals
