@@ -129,14 +129,11 @@ def _inside_nodes(tri: Array, origin: Array, h: float, shape: tuple[int, int, in
     z = w0 * a[:, 2] + w1 * b[:, 2] + w2 * c[:, 2]
     col = (ci * ny + cj)[hit]
     zh = (z[hit] - origin[2]) / h  # crossing height in node units
-    order = np.lexsort((zh, col))
-    col, zh = col[order], zh[order]
-    # nodes of each column: count crossings below each node by a merged search
-    cols_all = np.arange(nx * ny)
-    first = np.searchsorted(col, cols_all, side="left")
-    key = col.astype(float) * (nz + 2.0) + np.clip(zh, -1.0, nz + 0.5)
-    node_key = cols_all[:, None].astype(float) * (nz + 2.0) + np.arange(nz)[None, :]
-    below = np.searchsorted(key, node_key.ravel(), side="left").reshape(nx * ny, nz) - first[:, None]
+    # node k of a column lies above the crossings with zh < k, i.e. from k = floor(zh) + 1 up: count
+    # the crossings starting at each node, sum them up each column, and take the parity
+    k0 = np.clip(np.floor(zh) + 1, 0, nz).astype(np.int64)
+    starts = np.bincount(col * (nz + 1) + k0, minlength=nx * ny * (nz + 1)).reshape(nx * ny, nz + 1)
+    below = np.cumsum(starts[:, :nz], axis=1)
     inside[:] = (below % 2 == 1).reshape(nx, ny, nz)
     return inside
 

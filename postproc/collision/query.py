@@ -142,43 +142,61 @@ def capsule_clearance(
         far = lb >= exact_below
         best[pick[far]] = lb[far]
         near_any[pick[far]] = False
-    for j in range(len(env)):
-        use = near_any & (~part_ok if env.part[j] else True)
-        idx = np.flatnonzero(use)
-        if idx.size == 0:
-            continue
+    # per obstacle a cheap bound first (the capsule's centre to the box / the mesh's bounding box);
+    # then, nearest obstacle first, the exact or field bound only where it could still lower the
+    # smallest bound so far (a refined bound is never below the cheap one), and not where an upper
+    # bound already decided contact
+    n_obs = len(env)
+    cheap = np.full((n_obs, n), np.inf)
+    for j in range(n_obs):
+        idx = np.flatnonzero(near_any & (~part_ok if env.part[j] else True))
         r = radius[idx] + env.margin[j]
         if j < env.n_boxes:
             T, half = env.box_T_base[j], env.box_half[j]
-            m = _transform(T, mid[idx])
-            val = point_box_distance(m, half) - half_len[idx] - r
-            ub = np.full(idx.size, np.inf)
-            near = val < exact_below
-            if near.any():
-                k = idx[near]
-                val[near] = segment_box_distance(_transform(T, a[k]), _transform(T, b[k]), half) - r[near]
-                ub[near] = val[near]  # exact
         else:
             f = env.fields[j - env.n_boxes]
             T = env.mesh_T_base[j - env.n_boxes]
-            ca, cb = _transform(T, a[idx]), _transform(T, b[idx])
-            centre, half = 0.5 * (f.lo + f.hi), 0.5 * (f.hi - f.lo)
-            val = point_box_distance(0.5 * (ca + cb) - centre, half) - half_len[idx] - r
-            ub = np.full(idx.size, np.inf)
-            near = np.flatnonzero(val < exact_below)
-            if near.size:
+            half = 0.5 * (f.hi - f.lo)
+            T = T.copy()
+            T[:3, 3] -= 0.5 * (f.lo + f.hi)  # the mesh's bounding box centred
+        cheap[j, idx] = point_box_distance(_transform(T, mid[idx]), half) - half_len[idx] - r
+    settled = cheap >= exact_below  # the cheap bound is the answer for that pair
+    low = np.where(settled, cheap, np.inf)
+    k0 = np.argmin(low, axis=0)
+    has = np.isfinite(low[k0, np.arange(n)])
+    best[has] = low[k0, np.arange(n)][has]
+    which[has] = k0[has]
+    decisive = decide or exact_below <= 0
+    thr = exact_below if decide else 0.0
+    nearest = np.argmin(cheap, axis=0)
+    for rank in (0, 1):
+        for j in range(n_obs):
+            pick = ~settled[j] & (nearest == j if rank == 0 else nearest != j) & (cheap[j] < best)
+            if decisive:
+                pick &= ~(upper <= thr)
+            idx = np.flatnonzero(pick)
+            if idx.size == 0:
+                continue
+            r = radius[idx] + env.margin[j]
+            if j < env.n_boxes:
+                T, half = env.box_T_base[j], env.box_half[j]
+                val = segment_box_distance(_transform(T, a[idx]), _transform(T, b[idx]), half) - r
+                ub = val  # exact
+            else:
+                f = env.fields[j - env.n_boxes]
+                T = env.mesh_T_base[j - env.n_boxes]
                 # thresholds on the segment's distance: the capsule's clearance plus its radius
-                rn = r[near]
-                contact = rn + exact_below if decide else (rn if exact_below <= 0 else None)
-                lo_f, hi_f = _field_bound(f, ca[near], cb[near], exact_below + rn, contact)
-                val[near] = np.maximum(val[near], lo_f - r[near])
-                ub[near] = hi_f - r[near]
-        better = val < best[idx]
-        best[idx[better]] = val[better]
-        which[idx[better]] = j
-        lower_up = ub < upper[idx]
-        upper[idx[lower_up]] = ub[lower_up]
-        which_up[idx[lower_up]] = j
+                contact = r + exact_below if decide else (r if exact_below <= 0 else None)
+                ca, cb = _transform(T, a[idx]), _transform(T, b[idx])
+                lo_f, hi_f = _field_bound(f, ca, cb, exact_below + r, contact)
+                val = np.maximum(cheap[j, idx], lo_f - r)
+                ub = hi_f - r
+            better = val < best[idx]
+            best[idx[better]] = val[better]
+            which[idx[better]] = j
+            lower_up = ub < upper[idx]
+            upper[idx[lower_up]] = ub[lower_up]
+            which_up[idx[lower_up]] = j
     return best, which, upper, which_up
 
 
