@@ -217,6 +217,8 @@ def timed_pair(tp: object, cell_path: Path, repeats: int, profile: Path | None =
     user's run does), alternating, ``repeats`` times each -> the min of each, their ratio, the
     obstacle run's stages and collision figures; ``profile``: cProfile the first obstacle run."""
     times: dict[str, list[float]] = {"without": [], "with": []}
+    cpu: dict[str, list[float]] = {"without": [], "with": []}  # the process's CPU seconds: less
+    # sensitive than the wall time to what else runs on a shared machine
     stages: dict[str, float] = {}
     info: dict[str, object] = {}
     kappa: dict[str, float] = {}
@@ -231,9 +233,10 @@ def timed_pair(tp: object, cell_path: Path, repeats: int, profile: Path | None =
 
                 prof = cProfile.Profile()
                 prof.enable()
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             plan = optimise(tp, cell)  # type: ignore[arg-type]
             dt = time.perf_counter() - t0
+            cpu[label].append(time.process_time() - c0)
             if prof is not None:
                 prof.disable()
                 prof.dump_stats(str(profile))
@@ -248,12 +251,17 @@ def timed_pair(tp: object, cell_path: Path, repeats: int, profile: Path | None =
                                                  "points_avoided", "moves_avoided", "seconds")}
                 info["motion_min_clearance_mm"] = col.get("motion_min_clearance_mm")
                 info["motion_violations"] = plan.motion.get("violations")
-            print(f"  {label} obstacles: {dt:.1f} s", flush=True)
+            print(f"  {label} obstacles: {dt:.1f} s wall, {cpu[label][-1]:.1f} s CPU", flush=True)
     t_without, t_with = min(times["without"]), min(times["with"])
+    pairs = [w / wo for w, wo in zip(times["with"], times["without"], strict=True)]
     return {
         "optimise_without_obstacles_s": round(t_without, 2),
         "optimise_with_obstacles_s": round(t_with, 2),
         "ratio": round(t_with / t_without, 3),
+        "ratio_per_pair": [round(x, 3) for x in pairs],
+        "cpu_without_s": round(min(cpu["without"]), 2),
+        "cpu_with_s": round(min(cpu["with"]), 2),
+        "cpu_ratio": round(min(cpu["with"]) / min(cpu["without"]), 3),
         "all_runs_s": {k: [round(x, 1) for x in v] for k, v in times.items()},
         "kappa_mean_without": round(kappa["without"], 4),
         "kappa_mean_with": round(kappa["with"], 4),

@@ -209,8 +209,16 @@ def group_clearance(
     if K == 0 or n == 0:
         return np.full(n, np.inf), np.full(n, -1, np.int16), np.full(n, -1, np.int16)
     A, B = capsule_ends(model, q, caps)
+    return _placed_clearance(model.env, A, B, caps, exact_below, decide)
+
+
+def _placed_clearance(
+    env: Environment, A: Array, B: Array, caps: Capsules, exact_below: float, decide: bool = False
+) -> tuple[Array, NDArray[np.int16], NDArray[np.int16]]:
+    """``group_clearance`` of capsules already placed: ends ``A, B (n, K, 3)``."""
+    n, K = A.shape[0], A.shape[1]
     c, o, _, _ = capsule_clearance(
-        model.env,
+        env,
         A.reshape(-1, 3),
         B.reshape(-1, 3),
         np.tile(caps.radius, n),
@@ -293,11 +301,20 @@ def clearance_by_obstacle(
     """``check_joints`` for each obstacle on its own (in ``Environment.names`` order): the report's
     smallest clearance per object along a plan, and which robot part it is. ``obstacle`` holds the
     obstacle's index in the full environment."""
+    q = np.atleast_2d(np.asarray(qs, dtype=float))
+    ok = np.isfinite(q).all(axis=1)
+    placed = [(model.groups[g], *capsule_ends(model, q[ok], model.groups[g])) for g in model.groups
+              if len(model.groups[g]) and ok.any()]  # the capsules placed once for every object
     out = []
     for j in range(len(model.env)):
-        sub = dataclasses.replace(model, env=only_obstacle(model.env, j))
-        res = check_joints(sub, qs, exact_below)
-        out.append(Clearance(res.clearance, res.part, np.where(res.obstacle >= 0, j, -1).astype(np.int16)))
+        env = only_obstacle(model.env, j)
+        c = np.full(q.shape[0], FAR)
+        p = np.full(q.shape[0], -1, np.int16)
+        o = np.full(q.shape[0], -1, np.int16)
+        if placed:
+            res = _combine(*(_placed_clearance(env, A, B, caps, exact_below) for caps, A, B in placed))
+            c[ok], p[ok], o[ok] = res.clearance, res.part, res.obstacle
+        out.append(Clearance(c, p, np.where(o >= 0, j, -1).astype(np.int16)))
     return out
 
 
