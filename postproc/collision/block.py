@@ -27,6 +27,7 @@ from postproc.collision.query import (
 
 Array = NDArray[np.float64]
 STRIDE = 8  # check_block evaluates every STRIDE-th γ in full and bounds the others from them
+ROW_STRIDE = 4  # ... of every ROW_STRIDE-th row first (consecutive CL points), the rows between from them
 
 
 def _pair_bounds(
@@ -104,31 +105,51 @@ def _coherent(
         oh[idx] = np.where(mask, e_oh, oh[idx])
         done[idx] = True
 
-    evaluate(np.flatnonzero(mi % STRIDE == 0))
+    def bound_from(p: NDArray[np.intp], nb: NDArray[np.int64]) -> None:
+        """Bounds of the candidates ``p`` from the evaluated ones ``nb`` (−1: none), moved by how far
+        each capsule's ends are apart between the two poses (valid for any two poses)."""
+        ok = np.flatnonzero(nb >= 0)
+        ok = ok[done[nb[ok]]]
+        if ok.size == 0:
+            return
+        r_, n_ = p[ok], nb[ok]
+        dA, dB = A[r_] - A[n_], B[r_] - B[n_]
+        d = np.sqrt(np.maximum(np.einsum("nkc,nkc->nk", dA, dA), np.einsum("nkc,nkc->nk", dB, dB)))
+        cand = lo[n_] - d
+        better = cand > lo[r_]
+        lo[r_] = np.where(better, cand, lo[r_])
+        ob[r_] = np.where(better, ob[n_], ob[r_])
+        cand_hi = hi[n_] + d
+        lower_hi = cand_hi < hi[r_]
+        hi[r_] = np.where(lower_hi, cand_hi, hi[r_])
+        oh[r_] = np.where(lower_hi, oh[n_], oh[r_])
+
+    def settle(p: NDArray[np.intp]) -> None:
+        decided = (lo[p].min(axis=1) >= exact_below) | ((hi[p].min(axis=1) <= contact) & decisive)
+        pending[p[decided]] = False
+
+    # every STRIDE-th γ of every ROW_STRIDE-th row (the rows of a block are consecutive CL points,
+    # whose poses at one γ lie close together) first; the rows between take those rows' bounds at
+    # the same γ and are evaluated only where that decides nothing
+    evaluate(np.flatnonzero((mi % STRIDE == 0) & (gi % ROW_STRIDE == 0)))
     pending = ~done
+    p = np.flatnonzero(pending & (mi % STRIDE == 0))
+    if p.size:
+        r0 = gi[p] - gi[p] % ROW_STRIDE
+        bound_from(p, where[r0, mi[p]])
+        r1 = r0 + ROW_STRIDE
+        inside = np.flatnonzero(r1 < G)
+        bound_from(p[inside], where[r1[inside], mi[p[inside]]])
+        settle(p)
+        evaluate(np.flatnonzero(pending & (mi % STRIDE == 0)))
+        pending &= ~done
     stride = STRIDE
     while stride > 1 and pending.any():
         p = np.flatnonzero(pending)
         j0 = (mi[p] // stride) * stride
         for j in (j0, (j0 + stride) % M):
-            nb = where[gi[p], j]
-            ok = np.flatnonzero(nb >= 0)
-            ok = ok[done[nb[ok]]]
-            if ok.size == 0:
-                continue
-            r_, n_ = p[ok], nb[ok]
-            dA, dB = A[r_] - A[n_], B[r_] - B[n_]
-            d = np.sqrt(np.maximum(np.einsum("nkc,nkc->nk", dA, dA), np.einsum("nkc,nkc->nk", dB, dB)))
-            cand = lo[n_] - d
-            better = cand > lo[r_]
-            lo[r_] = np.where(better, cand, lo[r_])
-            ob[r_] = np.where(better, ob[n_], ob[r_])
-            cand_hi = hi[n_] + d
-            lower_hi = cand_hi < hi[r_]
-            hi[r_] = np.where(lower_hi, cand_hi, hi[r_])
-            oh[r_] = np.where(lower_hi, oh[n_], oh[r_])
-        decided = (lo[p].min(axis=1) >= exact_below) | ((hi[p].min(axis=1) <= contact) & decisive)
-        pending[p[decided]] = False
+            bound_from(p, where[gi[p], j])
+        settle(p)
         stride //= 2
         evaluate(np.flatnonzero(pending & (mi % stride == 0)))  # halfway between: stride / 2
         pending &= ~done
