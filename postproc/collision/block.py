@@ -176,8 +176,9 @@ def check_block(
     every ``STRIDE``-th γ in full (``_coherent``). ``exact_below`` (default 0): resolve clearances
     below this; 0 decides collision and stops at the first positive bound, which is what the search
     needs (a reason code). ``decide``: only the decision at ``exact_below`` is wanted (a candidate
-    is answered as soon as a bound puts it above, or an upper bound at or below it; a clearance
-    at or below ``exact_below`` is then a lower bound, not resolved)."""
+    is answered as soon as a bound puts it above, or an upper bound at or below it, and the arm is
+    not checked where the tool or the flange is already at or below it; a clearance at or below
+    ``exact_below`` is then a lower bound, not resolved, and names the first group found there)."""
     nb, _, P, M = q.shape
     chk = np.asarray(check, dtype=bool) & np.isfinite(q).all(axis=1)
     shape = (nb, P, M)
@@ -185,7 +186,6 @@ def check_block(
         return Clearance(np.full(shape, FAR), np.full(shape, -1, np.int16), np.full(shape, -1, np.int16))
     qq = np.moveaxis(q, 1, -1)  # (8, P, M, 6)
     arm_chk = chk.reshape(nb // 2, 2, P, M)
-    arm_any = arm_chk.any(axis=1)  # (4, P, M)
     rep = np.where(arm_chk[:, 0], 0, 1)[..., None]  # branch of the arm that places it
     q_arm = np.where(rep == 0, qq[0::2], qq[1::2])  # (4, P, M, 6)
     groups = model.groups
@@ -194,28 +194,41 @@ def check_block(
     if len(groups["static"]):  # the base: one pose for all
         st = group_clearance(model, np.zeros((1, 6)), groups["static"], exact_below, decide)
         items.append(tuple(np.full(bi.size, x[0], dtype=x.dtype) for x in st))  # type: ignore[arg-type]
-    c, p_, o = _coherent(
-        model, groups["arm"], q_arm.reshape(-1, M, 6), arm_any.reshape(-1, M), exact_below, decide
-    )
-    rows = (bi // 2) * P + pi
-    items.append((c[rows, mi], p_[rows, mi], o[rows, mi]))
     # the flange (and the tcp) is the same for every branch of a (point, γ)
     pm_any: NDArray[np.bool_] = np.asarray(chk.any(axis=0))  # (P, M)
     first = np.argmax(chk, axis=0)  # (P, M) a branch that is checked there
     q_pm = np.take_along_axis(qq, first[None, :, :, None], axis=0)[0]  # (P, M, 6)
     c, p_, o = _coherent(model, groups["flange"], q_pm, pm_any, exact_below, decide)
-    items.append((c[pi, mi], p_[pi, mi], o[pi, mi]))
+    flange = (c[pi, mi], p_[pi, mi], o[pi, mi])
     # the tool axis is the same for every γ of a point
+    axis: tuple[Array, NDArray[np.int16], NDArray[np.int16]] | None = None
     has: NDArray[np.bool_] = np.asarray(pm_any.any(axis=1))
     if len(groups["axis"]) and has.any():
         pp = np.flatnonzero(has)
         mm = np.argmax(pm_any[pp], axis=1)
         ax = group_clearance(model, q_pm[pp, mm], groups["axis"], exact_below, decide)
         full = spread(ax, (pp,), (P,))
-        items.append((full[0][pi], full[1][pi].astype(np.int16), full[2][pi].astype(np.int16)))
+        axis = (full[0][pi], full[1][pi].astype(np.int16), full[2][pi].astype(np.int16))
+    # deciding only: what the tool and the flange already put at or below the threshold needs no arm
+    rest = chk
+    if decide:
+        near = flange[0] <= exact_below
+        if axis is not None:
+            near |= axis[0] <= exact_below
+        rest = chk.copy()
+        rest[bi[near], pi[near], mi[near]] = False
+    arm_need = rest.reshape(nb // 2, 2, P, M).any(axis=1)  # (4, P, M)
+    c, p_, o = _coherent(
+        model, groups["arm"], q_arm.reshape(-1, M, 6), arm_need.reshape(-1, M), exact_below, decide
+    )
+    rows = (bi // 2) * P + pi
+    items.append((c[rows, mi], p_[rows, mi], o[rows, mi]))
+    items.append(flange)
+    if axis is not None:
+        items.append(axis)
     if len(groups["branch"]):
         qb = qq.reshape(-1, M, 6)
-        c, p_, o = _coherent(model, groups["branch"], qb, chk.reshape(-1, M), exact_below, decide)
+        c, p_, o = _coherent(model, groups["branch"], qb, rest.reshape(-1, M), exact_below, decide)
         rows = bi * P + pi
         items.append((c[rows, mi], p_[rows, mi], o[rows, mi]))
     cs = np.stack([it[0] for it in items])  # (G, n)
