@@ -20,16 +20,23 @@
     python bench/bench_collision.py [--quick] [--json out.json] [--repeats 2]
     python bench/bench_collision.py --only-20k --profile prof.out   # cProfile the obstacle run
     python bench/bench_collision.py --only-sample-time              # the sample's time pair only
+
+Each time pair runs with the distance field cache off (``cold``: the obstacle run builds its
+fields, as the first run on a part file does) and filled (``warm``: a later run on the same part
+and fixture files); ``--field-cache cold|warm`` runs one of them.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
+import os
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -270,30 +277,62 @@ def timed_pair(tp: object, cell_path: Path, repeats: int, profile: Path | None =
     }
 
 
-def bench_20k(n: int, repeats: int, profile: Path | None) -> dict[str, object]:
+@contextlib.contextmanager
+def field_cache(mode: str) -> Iterator[None]:
+    """``cold``: the distance field cache off (every obstacle run builds its fields, as the first
+    run on a part file does); ``warm``: the cache on, in a folder of this run only (a later run on
+    the same part and fixture files)."""
+    old = {k: os.environ.get(k) for k in ("POSTPROC_FIELD_CACHE", "POSTPROC_CACHE_DIR")}
+    with tempfile.TemporaryDirectory() as tmp:
+        os.environ["POSTPROC_FIELD_CACHE"] = "on" if mode == "warm" else "off"
+        os.environ["POSTPROC_CACHE_DIR"] = tmp
+        try:
+            yield
+        finally:
+            for k, v in old.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+
+
+def bench_20k(n: int, repeats: int, profile: Path | None, modes: list[str]) -> dict[str, object]:
     """The issue's measurement: ``optimise`` on ``bench_optimise.make_path(n)`` with the part as a
     201 824-triangle mesh 1 mm under the tool tips (the cutter's flutes touch it, nothing else
-    may), the fixture and the table, against ``optimise`` without obstacles, in the same run."""
+    may), the fixture and the table, against ``optimise`` without obstacles, in the same run; per
+    field cache mode (``field_cache``)."""
     from bench_optimise import make_path
 
     tp = make_path(n)
+    out: dict[str, object] = {"points": n}
     with tempfile.TemporaryDirectory() as tmp:
         cell_path = bench_cell(Path(tmp))
-        cell = load_cell(cell_path)
-        triangles = int(sum(o.faces.shape[0] for o in cell.collision.obstacles if o.faces is not None))
-        t0 = time.perf_counter()
-        prepare(cell, (0.010, 0.075))
-        t_prep = time.perf_counter() - t0
-        out: dict[str, object] = {"points": n, "mesh_triangles": triangles, "prepare_s": round(t_prep, 2)}
-        out.update(timed_pair(tp, cell_path, repeats, profile))
+        for mode in modes:
+            with field_cache(mode):
+                cell = load_cell(cell_path)
+                obstacles = cell.collision.obstacles
+                triangles = int(sum(o.faces.shape[0] for o in obstacles if o.faces is not None))
+                t0 = time.perf_counter()
+                prepare(cell, (0.010, 0.075))  # warm: fills the cache
+                t_prep = time.perf_counter() - t0
+                one: dict[str, object] = {"mesh_triangles": triangles, "prepare_s": round(t_prep, 2)}
+                print(f" field cache {mode}:", flush=True)
+                one.update(timed_pair(tp, cell_path, repeats, profile if mode == modes[0] else None))
+                out[f"field_cache_{mode}"] = one
     return out
 
 
-def bench_sample(repeats: int, profile: Path | None) -> dict[str, object]:
+def bench_sample(repeats: int, profile: Path | None, modes: list[str]) -> dict[str, object]:
     """The same pair on the shipped five-axis sample in ``samples/cells/kr500_fixture.toml``."""
     tp = read_toolpath(ROOT / "samples" / "nx_variable_contour.cls")
+    cell_path = ROOT / "samples" / "cells" / "kr500_fixture.toml"
     out: dict[str, object] = {"points": len(tp)}
-    out.update(timed_pair(tp, ROOT / "samples" / "cells" / "kr500_fixture.toml", repeats, profile))
+    for mode in modes:
+        with field_cache(mode):
+            prepare(load_cell(cell_path), cutter_from_toolpath(tp))  # warm: fills the cache
+            print(f" field cache {mode}:", flush=True)
+            prof = profile if mode == modes[0] else None
+            out[f"field_cache_{mode}"] = timed_pair(tp, cell_path, repeats, prof)
     return out
 
 
@@ -306,12 +345,15 @@ def main() -> None:
     ap.add_argument("--only-sample-time", action="store_true", help="only the fixture sample's time pair")
     ap.add_argument("--repeats", type=int, default=2, help="runs of each side of a time pair (min taken)")
     ap.add_argument("--profile", type=Path, help="cProfile the first obstacle run into this file")
+    ap.add_argument("--field-cache", choices=("cold", "warm", "both"), default="both",
+                    help="time pairs with the distance field cache off (cold), filled (warm), or both")
     args = ap.parse_args()
+    modes = ["cold", "warm"] if args.field_cache == "both" else [args.field_cache]
     cell_path = ROOT / "samples" / "cells" / "kr500_fixture.toml"
     out: dict[str, object] = {}
     cls = ROOT / "samples" / "nx_variable_contour.cls"
     if args.only_sample_time:
-        out["sample_time"] = bench_sample(args.repeats, args.profile)
+        out["sample_time"] = bench_sample(args.repeats, args.profile, modes)
         print(json.dumps(out["sample_time"], indent=1), flush=True)
     elif not args.only_20k:
         out["sample_share"] = share(cell_path, cls, 4 if args.quick else None)
@@ -320,10 +362,10 @@ def main() -> None:
         print(json.dumps(out["throughput"], indent=1), flush=True)
         out["agreement"] = agreement(100 if args.quick else 400)
         print(json.dumps(out["agreement"], indent=1), flush=True)
-        out["sample_time"] = bench_sample(1 if args.quick else args.repeats, None)
+        out["sample_time"] = bench_sample(1 if args.quick else args.repeats, None, modes)
         print(json.dumps(out["sample_time"], indent=1), flush=True)
     if not args.skip_20k and not args.only_sample_time:
-        out["bench_20k"] = bench_20k(2000 if args.quick else 20000, args.repeats, args.profile)
+        out["bench_20k"] = bench_20k(2000 if args.quick else 20000, args.repeats, args.profile, modes)
         print(json.dumps(out["bench_20k"], indent=1), flush=True)
     if args.json:
         args.json.write_text(json.dumps(out, indent=1) + "\n")

@@ -8,7 +8,8 @@ CLI tests) and ``map_plans`` (a plan with a known γ map for the report and plot
 ``make_cell`` is the one cell builder: by default the built-in KR 500 R2800-2 with the 90° bracket
 spindle (``spindle``) and the part 1.6 m in front of the robot; every field of ``Cell`` can be
 overridden. ``make_robot`` is a KR 500-like arm with numbers of our own (for tests that must not
-depend on the shipped robot data), ``shipped_cell`` the default cell a user gets.
+depend on the shipped robot data), ``shipped_cell`` the default cell a user gets. The tests keep
+the distance fields they build in a session folder of their own (``POSTPROC_CACHE_DIR``).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import pytest
 
 from postproc.robot.cell import default_cell_path, load_cell
 from postproc.robot.library import load_robot
@@ -32,6 +34,15 @@ abc_deg = [0.0, 90.0, 0.0]
 xyz_mm = [1600.0, -100.0, 300.0]
 abc_deg = [0.0, 0.0, 0.0]
 """
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _field_cache_folder(tmp_path_factory: pytest.TempPathFactory) -> Any:
+    """The tests keep their distance fields in a folder of their own (not the user's cache)."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("POSTPROC_CACHE_DIR", str(tmp_path_factory.mktemp("postproc-cache")))
+    yield
+    mp.undo()
 
 
 def spindle() -> np.ndarray:

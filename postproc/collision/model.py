@@ -29,7 +29,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from postproc.collision.broad import UnionBound, build_union
-from postproc.collision.field import DistanceField, build_field
+from postproc.collision.field import DistanceField
+from postproc.collision.fieldcache import cached_field
 from postproc.collision.geometry import point_box_distance
 from postproc.collision.setup import CollisionSetup, Obstacle, ToolBody
 from postproc.robot.capsules import LinkCapsules
@@ -279,7 +280,7 @@ def _environment(cell: Cell, setup: CollisionSetup, band: float, coarse_band: fl
     box_half = np.array([np.asarray(o.size) / 2 for o in boxes]).reshape(-1, 3)
     mesh_T_base = np.array([np.linalg.inv(base_T(o)) for o in meshes]).reshape(-1, 4, 4)
     fields = tuple(
-        build_field(_arr(o.vertices), _arr(o.faces), setup.resolution, band, coarse_band=coarse_band)
+        cached_field(_arr(o.vertices), _arr(o.faces), setup.resolution, band, coarse_band=coarse_band)
         for o in meshes
     )
     ordered = boxes + meshes
