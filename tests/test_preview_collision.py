@@ -119,3 +119,26 @@ def test_page_clearance_is_the_collision_query_at_the_shown_poses(cell):
     for j, per in enumerate(clearance_by_obstacle(model, ghost_q[has_pose])):
         assert np.allclose(g.clearance[has_pose, j], per.clearance)
     assert np.isnan(g.clearance[~has_pose]).all()
+
+
+@pytest.mark.parametrize("screen", [0.004, 0.01, 0.03])
+def test_screened_smallest_clearance_per_object_is_the_full_querys(cell, screen):
+    # the report's figure (collide.summary) screens every pose at a small threshold first: the
+    # smallest clearance per object, its pose and robot part are those of the full query, and every
+    # value is still a lower bound of the full query's resolved one where that one is resolved
+    model = prepare(cell, (0.01, 0.05))
+    rng = np.random.default_rng(7)
+    home = np.deg2rad([0.0, -60.0, 100.0, 0.0, 50.0, 0.0])
+    q = home + rng.normal(0.0, np.deg2rad(25.0), (1500, 6))
+    q = q[check_joints(model, q).clearance > 0][:300]  # clear poses, as a plan's are
+    full = clearance_by_obstacle(model, q)
+    screened = clearance_by_obstacle(model, q, screen=screen)
+    assert len(full) == len(screened) == len(model.env.names)
+    for a, b in zip(full, screened, strict=True):
+        k = int(np.argmin(a.clearance))
+        assert int(np.argmin(b.clearance)) == k
+        assert b.clearance[k] == a.clearance[k] and b.part[k] == a.part[k] and b.obstacle[k] == a.obstacle[k]
+        kept = b.clearance != a.clearance  # not resolved again: above the screen and the object's minimum
+        assert np.all(b.clearance[kept] >= min(screen, float(a.clearance[k])))
+    mins = [float(a.clearance.min()) for a in full]
+    assert min(mins) < screen < max(mins)  # objects nearer than the screen and objects beyond it

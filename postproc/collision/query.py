@@ -296,11 +296,18 @@ def only_obstacle(env: Environment, j: int) -> Environment:
 
 
 def clearance_by_obstacle(
-    model: CollisionModel, qs: Array, exact_below: float = EXACT_BELOW
+    model: CollisionModel, qs: Array, exact_below: float = EXACT_BELOW, screen: float | None = None
 ) -> list[Clearance]:
     """``check_joints`` for each obstacle on its own (in ``Environment.names`` order): the report's
     smallest clearance per object along a plan, and which robot part it is. ``obstacle`` holds the
-    obstacle's index in the full environment."""
+    obstacle's index in the full environment.
+
+    ``screen`` (m, below ``exact_below``): for the smallest clearance per object only. Every pose is
+    first resolved up to ``screen`` only; where an object comes closer than that somewhere, only
+    those poses are resolved up to ``exact_below`` and the others keep their bound (at least
+    ``screen``, so above the object's smallest clearance); an object that stays beyond ``screen``
+    everywhere is resolved up to ``exact_below`` at every pose. Every value is still a lower bound,
+    and the smallest per object the same up to the field's resolution."""
     q = np.atleast_2d(np.asarray(qs, dtype=float))
     ok = np.isfinite(q).all(axis=1)
     placed = [(model.groups[g], *capsule_ends(model, q[ok], model.groups[g])) for g in model.groups
@@ -312,8 +319,17 @@ def clearance_by_obstacle(
         p = np.full(q.shape[0], -1, np.int16)
         o = np.full(q.shape[0], -1, np.int16)
         if placed:
-            res = _combine(*(_placed_clearance(env, A, B, caps, exact_below) for caps, A, B in placed))
-            c[ok], p[ok], o[ok] = res.clearance, res.part, res.obstacle
+            first = exact_below if screen is None else min(screen, exact_below)
+            res = _combine(*(_placed_clearance(env, A, B, caps, first) for caps, A, B in placed))
+            cc, pp, oo = res.clearance, res.part, res.obstacle
+            if first < exact_below:
+                near = cc < first
+                redo = np.flatnonzero(near) if near.any() else np.arange(cc.size)
+                again = _combine(*(_placed_clearance(env, A[redo], B[redo], caps, exact_below)
+                                   for caps, A, B in placed))
+                cc, pp, oo = cc.copy(), pp.copy(), oo.copy()
+                cc[redo], pp[redo], oo[redo] = again.clearance, again.part, again.obstacle
+            c[ok], p[ok], o[ok] = cc, pp, oo
         out.append(Clearance(c, p, np.where(o >= 0, j, -1).astype(np.int16)))
     return out
 

@@ -74,6 +74,10 @@ STEP = 0.001
 #: between two poses, whose bounds vary with their place on the distance field's grid (a plan
 #: hugging an object at zero clearance could never be proven clear between its points)
 ROOM = 0.004
+#: the report's smallest clearance per object resolves every pose up to this first, and only the
+#: poses nearer than it up to ``EXACT_BELOW`` (the plan keeps ``ROOM``: the objects it works near
+#: come closer than this somewhere, the same figure at a fraction of the cost)
+SCREEN = 0.01
 
 
 @dataclass(frozen=True)
@@ -564,7 +568,7 @@ def summary(plan: Plan, avoidance: Avoidance) -> dict[str, Any]:
         return {}
     objects = []
     q = np.asarray(plan.q, dtype=float)
-    for res in clearance_by_obstacle(model, q, exact_below=EXACT_BELOW):
+    for res in clearance_by_obstacle(model, q, exact_below=EXACT_BELOW, screen=SCREEN):
         j = int(np.argmin(res.clearance)) if res.clearance.size else -1
         c = float(res.clearance[j]) if j >= 0 else float("inf")
         oi = int(res.obstacle[j]) if j >= 0 else -1
