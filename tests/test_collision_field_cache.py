@@ -187,3 +187,23 @@ def test_an_unwritable_folder_leaves_the_run_as_it_is(
     got = fieldcache.cached_field(V, F, SPACING, BAND, COARSE)
     same(got, build_field(V, F, SPACING, BAND, 4, COARSE))
     assert len(builds) == 1
+
+
+def test_without_readable_sources_nothing_is_cached(
+    cache_dir: Path, builds: list[int], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(fieldcache, "_CODE", b"")  # as when field.py's source could not be read
+    V, F = mesh()
+    fieldcache.cached_field(V, F, SPACING, BAND, COARSE)
+    fieldcache.cached_field(V, F, SPACING, BAND, COARSE)
+    assert len(builds) == 2 and not cache_dir.exists()
+
+
+def test_a_killed_runs_temporary_file_is_removed_a_running_ones_kept(cache_dir: Path) -> None:
+    cache_dir.mkdir(parents=True)
+    old, fresh = cache_dir / ".tmp-old.npz", cache_dir / ".tmp-fresh.npz"
+    old.write_bytes(b"half a field")
+    fresh.write_bytes(b"half a field")
+    os.utime(old, (1.0, 1.0))  # long before STALE_TMP_S
+    fieldcache.cached_field(*mesh(), SPACING, BAND, COARSE)
+    assert not old.exists() and fresh.exists()

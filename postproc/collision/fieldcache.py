@@ -62,18 +62,23 @@ def folder() -> Path:
     return base / "postproc" / "fields"
 
 
-def code_version() -> bytes:
+def code_version() -> bytes | None:
     """A digest of the code that builds a field: this module, ``field.py``, numpy's and scipy's
-    versions (any change to them keys every field anew)."""
+    versions (any change to them keys every field anew); None where the sources cannot be read
+    (an install without them: then nothing is cached)."""
     global _CODE
     if _CODE is None:
         h = hashlib.sha256(FORMAT)
-        for src in (Path(field_module.__file__), Path(__file__)):
-            h.update(src.read_bytes())
+        try:
+            for src in (Path(field_module.__file__), Path(__file__)):
+                h.update(src.read_bytes())
+        except (OSError, TypeError):
+            _CODE = b""
+            return None
         h.update(np.__version__.encode())
         h.update(scipy.__version__.encode())
         _CODE = h.digest()
-    return _CODE
+    return _CODE or None
 
 
 def field_key(
@@ -84,8 +89,12 @@ def field_key(
     coarse_band: float,
     coarse_factor: int,
 ) -> str:
-    """The hex SHA-256 of everything ``build_field`` reads (module docstring)."""
-    h = hashlib.sha256(code_version())
+    """The hex SHA-256 of everything ``build_field`` reads (module docstring); the code's digest
+    must be known (``code_version``)."""
+    code = code_version()
+    if code is None:
+        raise RuntimeError("the field builder's sources cannot be read: no cache key")
+    h = hashlib.sha256(code)
     for arr in (vertices, faces):
         h.update(str(arr.dtype).encode() + repr(arr.shape).encode())
         h.update(np.ascontiguousarray(arr).tobytes())
@@ -105,7 +114,7 @@ def cached_field(
     when it holds this field (module docstring)."""
     V = np.asarray(vertices, dtype=np.float64)
     F = np.asarray(faces, dtype=np.int64)
-    if not enabled():
+    if not enabled() or code_version() is None:
         return build_field(V, F, spacing, band, coarse_factor, coarse_band)
     key = field_key(V, F, float(spacing), float(band), float(coarse_band), int(coarse_factor))
     path = folder() / f"{key}.npz"
