@@ -10,26 +10,39 @@
 3. **Agreement with coal** (exact distances) on random poses of every built-in robot with a box
    and a torus mesh where the arm goes, at the default 4 mm grid: false-free count, our
    clearance never above coal's, the largest and the mean difference where small.
-4. **The 20k-point benchmark** (``bench_optimise.make_path(20000)``, 57.6 M candidates) with the
-   part as a ≥ 100k-triangle mesh plus the fixture and the table: ``optimise`` without obstacles
-   against ``optimise``'s evaluation plus ``check_block`` on its otherwise feasible candidates.
+4. **Time with and without obstacles**: ``optimise`` (the lazy collision rounds, the safe-motion
+   stage and the motion checker's sweeps included) against ``optimise`` of the same path in the
+   same cell without its obstacles, alternating in one process, the min of ``--repeats`` runs each:
+   on the shipped sample, and on the 20k-point benchmark (``bench_optimise.make_path(20000)``,
+   57.6 M candidates) with the part as a 201 824-triangle mesh 1 mm under the tool tips, the
+   sample's fixture (pedestal and clamping plate) and the table.
 
-    python bench/bench_collision.py [--quick] [--json out.json]
+    python bench/bench_collision.py [--quick] [--json out.json] [--repeats 2]
+    python bench/bench_collision.py --only-20k --profile prof.out   # cProfile the obstacle run
+    python bench/bench_collision.py --only-sample-time              # the sample's time pair only
+
+Each time pair runs with the distance field cache off (``cold``: the obstacle run builds its
+fields, as the first run on a part file does) and filled (``warm``: a later run on the same part
+and fixture files); ``--field-cache cold|warm`` runs one of them.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
+import os
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 
 from postproc.cl.reader import read_toolpath
+from postproc.cl.toolpath import FEED
 from postproc.collision.block import check_block
 from postproc.collision.model import cutter_from_toolpath, prepare
 from postproc.collision.query import check_joints
@@ -188,56 +201,139 @@ def bench_part(nx: int, ny: int) -> tuple[np.ndarray, np.ndarray]:
     return V, F
 
 
-def bench_20k(n: int) -> dict[str, object]:
-    from bench_optimise import make_path
+def bench_cell(folder: Path) -> Path:
+    """The fixture cell of the samples with the bench part (``bench_part``, 201 824 triangles) and
+    the sample's fixture (the pedestal and the clamping plate up to z = 40 mm, 0-40 mm below the
+    part's top) as its meshes, written under ``folder`` -> the cell file's path. (A taller plate
+    leaves no clear γ at the passes next to it: the run is refused.)"""
     from make_meshes import fixture_mesh, write_stl
 
-    tp = make_path(n)
-    with tempfile.TemporaryDirectory() as tmp:
-        folder = Path(tmp)
-        (folder / "meshes").mkdir()
-        V, F = bench_part(251, 201)
-        write_stl(folder / "meshes" / "part.stl", V, F, "part")
-        V2, F2 = fixture_mesh(230.0)
-        write_stl(folder / "meshes" / "fixture.stl", V2, F2, "fixture")
-        text = (ROOT / "samples" / "cells" / "kr500_fixture.toml").read_text()
-        (folder / "cell.toml").write_text(text)
-        cell = load_cell(folder / "cell.toml")
-        triangles = int(sum(o.faces.shape[0] for o in cell.collision.obstacles if o.faces is not None))
-        t0 = time.perf_counter()
-        model = prepare(cell, (0.010, 0.075))
-        t_prep = time.perf_counter() - t0
-    plain = dataclasses.replace(cell, collision=None)
-    t0 = time.perf_counter()
-    optimise(tp, plain)
-    t_opt = time.perf_counter() - t0
-    problem = build_problem(tp, plain)
-    M = problem.M
-    t_col = t_ik = 0.0
-    n_chk = n_coll = 0
-    for lo, hi in blocks_of(problem):
-        t0 = time.perf_counter()
-        q, reason = problem.ik(lo, hi)
-        t1 = time.perf_counter()
-        chk = reason == Reason.FEASIBLE
-        res = check_block(model, q, chk)
-        t2 = time.perf_counter()
-        t_ik += t1 - t0
-        t_col += t2 - t1
-        n_chk += int(chk.sum())
-        n_coll += int((res.collides & chk).sum())
+    (folder / "meshes").mkdir(exist_ok=True)
+    V, F = bench_part(251, 201)
+    write_stl(folder / "meshes" / "part.stl", V, F, "part")
+    V2, F2 = fixture_mesh(40.0)
+    write_stl(folder / "meshes" / "fixture.stl", V2, F2, "fixture")
+    text = (ROOT / "samples" / "cells" / "kr500_fixture.toml").read_text()
+    (folder / "cell.toml").write_text(text)
+    return folder / "cell.toml"
+
+
+def timed_pair(tp: object, cell_path: Path, repeats: int, profile: Path | None = None) -> dict[str, object]:
+    """``optimise`` of ``tp`` in the cell at ``cell_path`` without its obstacles and with them
+    (each run on a freshly loaded cell, so that the obstacle run prepares its distance fields as a
+    user's run does), alternating, ``repeats`` times each -> the min of each, their ratio, the
+    obstacle run's stages and collision figures; ``profile``: cProfile the first obstacle run."""
+    times: dict[str, list[float]] = {"without": [], "with": []}
+    cpu: dict[str, list[float]] = {"without": [], "with": []}  # the process's CPU seconds: less
+    # sensitive than the wall time to what else runs on a shared machine
+    stages: dict[str, float] = {}
+    info: dict[str, object] = {}
+    kappa: dict[str, float] = {}
+    for rep in range(repeats):
+        for label in ("without", "with"):
+            cell = load_cell(cell_path)
+            if label == "without":
+                cell = dataclasses.replace(cell, collision=None)
+            prof = None
+            if profile is not None and label == "with" and rep == 0:
+                import cProfile
+
+                prof = cProfile.Profile()
+                prof.enable()
+            t0, c0 = time.perf_counter(), time.process_time()
+            plan = optimise(tp, cell)  # type: ignore[arg-type]
+            dt = time.perf_counter() - t0
+            cpu[label].append(time.process_time() - c0)
+            if prof is not None:
+                prof.disable()
+                prof.dump_stats(str(profile))
+            times[label].append(dt)
+            cut = np.asarray(plan.toolpath.kind) == FEED  # the cutting motions
+            kappa[label] = float(np.mean(np.asarray(plan.kappa)[cut]))
+            if label == "with" and dt <= min(times["with"]):
+                by_time = sorted(plan.stage_seconds.items(), key=lambda kv: -kv[1])
+                stages = {k: round(v, 2) for k, v in by_time}
+                col = dict(plan.collision)
+                info = {k: col.get(k) for k in ("rounds", "checked_candidates", "colliding_candidates",
+                                                 "points_avoided", "moves_avoided", "seconds")}
+                info["motion_min_clearance_mm"] = col.get("motion_min_clearance_mm")
+                info["motion_violations"] = plan.motion.get("violations")
+            print(f"  {label} obstacles: {dt:.1f} s wall, {cpu[label][-1]:.1f} s CPU", flush=True)
+    t_without, t_with = min(times["without"]), min(times["with"])
+    pairs = [w / wo for w, wo in zip(times["with"], times["without"], strict=True)]
     return {
-        "points": n,
-        "candidates": n * M * 8,
-        "mesh_triangles": triangles,
-        "prepare_s": round(t_prep, 2),
-        "optimise_without_obstacles_s": round(t_opt, 2),
-        "checked_candidates": n_chk,
-        "colliding": n_coll,
-        "check_block_s_one_thread": round(t_col, 2),
-        "estimated_ratio_one_thread": round((t_opt + t_col + t_prep) / t_opt, 3),
-        "estimated_ratio_two_threads": round((t_opt + t_col / 2 + t_prep) / t_opt, 3),
+        "optimise_without_obstacles_s": round(t_without, 2),
+        "optimise_with_obstacles_s": round(t_with, 2),
+        "ratio": round(t_with / t_without, 3),
+        "ratio_per_pair": [round(x, 3) for x in pairs],
+        "cpu_without_s": round(min(cpu["without"]), 2),
+        "cpu_with_s": round(min(cpu["with"]), 2),
+        "cpu_ratio": round(min(cpu["with"]) / min(cpu["without"]), 3),
+        "all_runs_s": {k: [round(x, 1) for x in v] for k, v in times.items()},
+        "kappa_mean_without": round(kappa["without"], 4),
+        "kappa_mean_with": round(kappa["with"], 4),
+        "stages_with_s": stages,
+        "collision": info,
     }
+
+
+@contextlib.contextmanager
+def field_cache(mode: str) -> Iterator[None]:
+    """``cold``: the distance field cache off (every obstacle run builds its fields, as the first
+    run on a part file does); ``warm``: the cache on, in a folder of this run only (a later run on
+    the same part and fixture files)."""
+    old = {k: os.environ.get(k) for k in ("POSTPROC_FIELD_CACHE", "POSTPROC_CACHE_DIR")}
+    with tempfile.TemporaryDirectory() as tmp:
+        os.environ["POSTPROC_FIELD_CACHE"] = "on" if mode == "warm" else "off"
+        os.environ["POSTPROC_CACHE_DIR"] = tmp
+        try:
+            yield
+        finally:
+            for k, v in old.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+
+
+def bench_20k(n: int, repeats: int, profile: Path | None, modes: list[str]) -> dict[str, object]:
+    """The issue's measurement: ``optimise`` on ``bench_optimise.make_path(n)`` with the part as a
+    201 824-triangle mesh 1 mm under the tool tips (the cutter's flutes touch it, nothing else
+    may), the fixture and the table, against ``optimise`` without obstacles, in the same run; per
+    field cache mode (``field_cache``)."""
+    from bench_optimise import make_path
+
+    tp = make_path(n)
+    out: dict[str, object] = {"points": n}
+    with tempfile.TemporaryDirectory() as tmp:
+        cell_path = bench_cell(Path(tmp))
+        for mode in modes:
+            with field_cache(mode):
+                cell = load_cell(cell_path)
+                obstacles = cell.collision.obstacles
+                triangles = int(sum(o.faces.shape[0] for o in obstacles if o.faces is not None))
+                t0 = time.perf_counter()
+                prepare(cell, (0.010, 0.075))  # warm: fills the cache
+                t_prep = time.perf_counter() - t0
+                one: dict[str, object] = {"mesh_triangles": triangles, "prepare_s": round(t_prep, 2)}
+                print(f" field cache {mode}:", flush=True)
+                one.update(timed_pair(tp, cell_path, repeats, profile if mode == modes[0] else None))
+                out[f"field_cache_{mode}"] = one
+    return out
+
+
+def bench_sample(repeats: int, profile: Path | None, modes: list[str]) -> dict[str, object]:
+    """The same pair on the shipped five-axis sample in ``samples/cells/kr500_fixture.toml``."""
+    tp = read_toolpath(ROOT / "samples" / "nx_variable_contour.cls")
+    cell_path = ROOT / "samples" / "cells" / "kr500_fixture.toml"
+    out: dict[str, object] = {"points": len(tp)}
+    for mode in modes:
+        with field_cache(mode):
+            prepare(load_cell(cell_path), cutter_from_toolpath(tp))  # warm: fills the cache
+            print(f" field cache {mode}:", flush=True)
+            prof = profile if mode == modes[0] else None
+            out[f"field_cache_{mode}"] = timed_pair(tp, cell_path, repeats, prof)
+    return out
 
 
 def main() -> None:
@@ -246,19 +342,30 @@ def main() -> None:
     ap.add_argument("--json", type=Path)
     ap.add_argument("--skip-20k", action="store_true")
     ap.add_argument("--only-20k", action="store_true")
+    ap.add_argument("--only-sample-time", action="store_true", help="only the fixture sample's time pair")
+    ap.add_argument("--repeats", type=int, default=2, help="runs of each side of a time pair (min taken)")
+    ap.add_argument("--profile", type=Path, help="cProfile the first obstacle run into this file")
+    ap.add_argument("--field-cache", choices=("cold", "warm", "both"), default="both",
+                    help="time pairs with the distance field cache off (cold), filled (warm), or both")
     args = ap.parse_args()
+    modes = ["cold", "warm"] if args.field_cache == "both" else [args.field_cache]
     cell_path = ROOT / "samples" / "cells" / "kr500_fixture.toml"
     out: dict[str, object] = {}
     cls = ROOT / "samples" / "nx_variable_contour.cls"
-    if not args.only_20k:
+    if args.only_sample_time:
+        out["sample_time"] = bench_sample(args.repeats, args.profile, modes)
+        print(json.dumps(out["sample_time"], indent=1), flush=True)
+    elif not args.only_20k:
         out["sample_share"] = share(cell_path, cls, 4 if args.quick else None)
         print(json.dumps(out["sample_share"], indent=1), flush=True)
         out["throughput"] = throughput(cell_path, 2000 if args.quick else 50000)
         print(json.dumps(out["throughput"], indent=1), flush=True)
         out["agreement"] = agreement(100 if args.quick else 400)
         print(json.dumps(out["agreement"], indent=1), flush=True)
-    if not args.skip_20k:
-        out["bench_20k"] = bench_20k(2000 if args.quick else 20000)
+        out["sample_time"] = bench_sample(1 if args.quick else args.repeats, None, modes)
+        print(json.dumps(out["sample_time"], indent=1), flush=True)
+    if not args.skip_20k and not args.only_sample_time:
+        out["bench_20k"] = bench_20k(2000 if args.quick else 20000, args.repeats, args.profile, modes)
         print(json.dumps(out["bench_20k"], indent=1), flush=True)
     if args.json:
         args.json.write_text(json.dumps(out, indent=1) + "\n")

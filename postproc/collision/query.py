@@ -110,6 +110,7 @@ def capsule_clearance(
     radius: Array,
     part_ok: NDArray[np.bool_],
     exact_below: float = EXACT_BELOW,
+    decide: bool = False,
 ) -> tuple[Array, NDArray[np.int16], Array, NDArray[np.int16]]:
     """``a, b (n, 3)`` m capsule segments in the base frame, ``radius (n,)``, ``part_ok (n,)`` (may
     touch the part) -> ``(clearance (n,) m, obstacle (n,) int16, upper (n,) m, its obstacle (n,))``:
@@ -117,7 +118,8 @@ def capsule_clearance(
     against (+inf and −1 when none), and an upper bound of it (+inf where the phases stopped before
     one was known) with the obstacle that gives it. Each phase stops as soon as its bound reaches
     ``exact_below`` (0: decide collision only, the fastest; the value is then resolved only where
-    it is ≤ 0)."""
+    it is ≤ 0). ``decide``: the same decision at ``exact_below`` instead of 0 (a mesh stops
+    refining where an upper bound shows the clearance at or below it)."""
     n = a.shape[0]
     best = np.full(n, np.inf)
     upper = np.full(n, np.inf)
@@ -140,63 +142,89 @@ def capsule_clearance(
         far = lb >= exact_below
         best[pick[far]] = lb[far]
         near_any[pick[far]] = False
-    for j in range(len(env)):
-        use = near_any & (~part_ok if env.part[j] else True)
-        idx = np.flatnonzero(use)
-        if idx.size == 0:
-            continue
+    # per obstacle a cheap bound first (the capsule's centre to the box / the mesh's bounding box);
+    # then, nearest obstacle first, the exact or field bound only where it could still lower the
+    # smallest bound so far (a refined bound is never below the cheap one), and not where an upper
+    # bound already decided contact
+    n_obs = len(env)
+    cheap = np.full((n_obs, n), np.inf)
+    for j in range(n_obs):
+        idx = np.flatnonzero(near_any & (~part_ok if env.part[j] else True))
         r = radius[idx] + env.margin[j]
         if j < env.n_boxes:
             T, half = env.box_T_base[j], env.box_half[j]
-            m = _transform(T, mid[idx])
-            val = point_box_distance(m, half) - half_len[idx] - r
-            ub = np.full(idx.size, np.inf)
-            near = val < exact_below
-            if near.any():
-                k = idx[near]
-                val[near] = segment_box_distance(_transform(T, a[k]), _transform(T, b[k]), half) - r[near]
-                ub[near] = val[near]  # exact
         else:
             f = env.fields[j - env.n_boxes]
             T = env.mesh_T_base[j - env.n_boxes]
-            ca, cb = _transform(T, a[idx]), _transform(T, b[idx])
-            centre, half = 0.5 * (f.lo + f.hi), 0.5 * (f.hi - f.lo)
-            val = point_box_distance(0.5 * (ca + cb) - centre, half) - half_len[idx] - r
-            ub = np.full(idx.size, np.inf)
-            near = np.flatnonzero(val < exact_below)
-            if near.size:
+            half = 0.5 * (f.hi - f.lo)
+            T = T.copy()
+            T[:3, 3] -= 0.5 * (f.lo + f.hi)  # the mesh's bounding box centred
+        cheap[j, idx] = point_box_distance(_transform(T, mid[idx]), half) - half_len[idx] - r
+    settled = cheap >= exact_below  # the cheap bound is the answer for that pair
+    low = np.where(settled, cheap, np.inf)
+    k0 = np.argmin(low, axis=0)
+    has = np.isfinite(low[k0, np.arange(n)])
+    best[has] = low[k0, np.arange(n)][has]
+    which[has] = k0[has]
+    decisive = decide or exact_below <= 0
+    thr = exact_below if decide else 0.0
+    nearest = np.argmin(cheap, axis=0)
+    for rank in (0, 1):
+        for j in range(n_obs):
+            pick = ~settled[j] & (nearest == j if rank == 0 else nearest != j) & (cheap[j] < best)
+            if decisive:
+                pick &= ~(upper <= thr)
+            idx = np.flatnonzero(pick)
+            if idx.size == 0:
+                continue
+            r = radius[idx] + env.margin[j]
+            if j < env.n_boxes:
+                T, half = env.box_T_base[j], env.box_half[j]
+                val = segment_box_distance(_transform(T, a[idx]), _transform(T, b[idx]), half) - r
+                ub = val  # exact
+            else:
+                f = env.fields[j - env.n_boxes]
+                T = env.mesh_T_base[j - env.n_boxes]
                 # thresholds on the segment's distance: the capsule's clearance plus its radius
-                rn = r[near]
-                lo_f, hi_f = _field_bound(
-                    f, ca[near], cb[near], exact_below + rn, rn if exact_below <= 0 else None
-                )
-                val[near] = np.maximum(val[near], lo_f - r[near])
-                ub[near] = hi_f - r[near]
-        better = val < best[idx]
-        best[idx[better]] = val[better]
-        which[idx[better]] = j
-        lower_up = ub < upper[idx]
-        upper[idx[lower_up]] = ub[lower_up]
-        which_up[idx[lower_up]] = j
+                contact = r + exact_below if decide else (r if exact_below <= 0 else None)
+                ca, cb = _transform(T, a[idx]), _transform(T, b[idx])
+                lo_f, hi_f = _field_bound(f, ca, cb, exact_below + r, contact)
+                val = np.maximum(cheap[j, idx], lo_f - r)
+                ub = hi_f - r
+            better = val < best[idx]
+            best[idx[better]] = val[better]
+            which[idx[better]] = j
+            lower_up = ub < upper[idx]
+            upper[idx[lower_up]] = ub[lower_up]
+            which_up[idx[lower_up]] = j
     return best, which, upper, which_up
 
 
 def group_clearance(
-    model: CollisionModel, q: Array, caps: Capsules, exact_below: float = EXACT_BELOW
+    model: CollisionModel, q: Array, caps: Capsules, exact_below: float = EXACT_BELOW, decide: bool = False
 ) -> tuple[Array, NDArray[np.int16], NDArray[np.int16]]:
     """Min clearance over a group's capsules for joint values ``q (n, 6)`` -> (clearance (n,),
-    part, obstacle)."""
+    part, obstacle); ``decide`` as in ``capsule_clearance``."""
     n, K = q.shape[0], len(caps)
     if K == 0 or n == 0:
         return np.full(n, np.inf), np.full(n, -1, np.int16), np.full(n, -1, np.int16)
     A, B = capsule_ends(model, q, caps)
+    return _placed_clearance(model.env, A, B, caps, exact_below, decide)
+
+
+def _placed_clearance(
+    env: Environment, A: Array, B: Array, caps: Capsules, exact_below: float, decide: bool = False
+) -> tuple[Array, NDArray[np.int16], NDArray[np.int16]]:
+    """``group_clearance`` of capsules already placed: ends ``A, B (n, K, 3)``."""
+    n, K = A.shape[0], A.shape[1]
     c, o, _, _ = capsule_clearance(
-        model.env,
+        env,
         A.reshape(-1, 3),
         B.reshape(-1, 3),
         np.tile(caps.radius, n),
         np.tile(caps.part_ok, n),
         exact_below,
+        decide,
     )
     c, o = c.reshape(n, K), o.reshape(n, K)
     k = np.argmin(c, axis=1)
@@ -268,16 +296,41 @@ def only_obstacle(env: Environment, j: int) -> Environment:
 
 
 def clearance_by_obstacle(
-    model: CollisionModel, qs: Array, exact_below: float = EXACT_BELOW
+    model: CollisionModel, qs: Array, exact_below: float = EXACT_BELOW, screen: float | None = None
 ) -> list[Clearance]:
     """``check_joints`` for each obstacle on its own (in ``Environment.names`` order): the report's
     smallest clearance per object along a plan, and which robot part it is. ``obstacle`` holds the
-    obstacle's index in the full environment."""
+    obstacle's index in the full environment.
+
+    ``screen`` (m, below ``exact_below``): for the smallest clearance per object only. Every pose is
+    first resolved up to ``screen`` only; where an object comes closer than that somewhere, only
+    those poses are resolved up to ``exact_below`` and the others keep their bound (at least
+    ``screen``, so above the object's smallest clearance); an object that stays beyond ``screen``
+    everywhere is resolved up to ``exact_below`` at every pose. Every value is still a lower bound,
+    and the smallest per object the same up to the field's resolution."""
+    q = np.atleast_2d(np.asarray(qs, dtype=float))
+    ok = np.isfinite(q).all(axis=1)
+    placed = [(model.groups[g], *capsule_ends(model, q[ok], model.groups[g])) for g in model.groups
+              if len(model.groups[g]) and ok.any()]  # the capsules placed once for every object
     out = []
     for j in range(len(model.env)):
-        sub = dataclasses.replace(model, env=only_obstacle(model.env, j))
-        res = check_joints(sub, qs, exact_below)
-        out.append(Clearance(res.clearance, res.part, np.where(res.obstacle >= 0, j, -1).astype(np.int16)))
+        env = only_obstacle(model.env, j)
+        c = np.full(q.shape[0], FAR)
+        p = np.full(q.shape[0], -1, np.int16)
+        o = np.full(q.shape[0], -1, np.int16)
+        if placed:
+            first = exact_below if screen is None else min(screen, exact_below)
+            res = _combine(*(_placed_clearance(env, A, B, caps, first) for caps, A, B in placed))
+            cc, pp, oo = res.clearance, res.part, res.obstacle
+            if first < exact_below:
+                near = cc < first
+                redo = np.flatnonzero(near) if near.any() else np.arange(cc.size)
+                again = _combine(*(_placed_clearance(env, A[redo], B[redo], caps, exact_below)
+                                   for caps, A, B in placed))
+                cc, pp, oo = cc.copy(), pp.copy(), oo.copy()
+                cc[redo], pp[redo], oo[redo] = again.clearance, again.part, again.obstacle
+            c[ok], p[ok], o[ok] = cc, pp, oo
+        out.append(Clearance(c, p, np.where(o >= 0, j, -1).astype(np.int16)))
     return out
 
 

@@ -19,8 +19,9 @@ optimisation, and almost all of them are far from where the plan goes. So the ch
    the colliding points are checked at every γ and branch; a plan still colliding after
    ``MAX_ROUNDS`` is refused (``UnreachableError``, naming the points and the objects).
 
-``avoid(problem, store, timings) -> Avoidance`` runs the rounds before the safe-motion stage
-(``safe.plan_motion``, whose rounds call ``recheck`` on their own plans),
+``avoid(problem, store, timings) -> (Avoidance, Solved)`` runs the rounds before the safe-motion
+stage (``safe.plan_motion``, which starts from the segments the last round solved and whose rounds
+call ``recheck`` on their own plans),
 which then plans the moves between the cuts on the cleared store; the motion checker checks those
 moves and the executed CL motion against the same model (``postproc.motion.check``).
 ``summary(plan, avoidance)`` gives the report's figures: the smallest clearance per object along the
@@ -34,6 +35,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+import weakref
 from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any
@@ -72,6 +74,10 @@ STEP = 0.001
 #: between two poses, whose bounds vary with their place on the distance field's grid (a plan
 #: hugging an object at zero clearance could never be proven clear between its points)
 ROOM = 0.004
+#: the report's smallest clearance per object resolves every pose up to this first, and only the
+#: poses nearer than it up to ``EXACT_BELOW`` (the plan keeps ``ROOM``: the objects it works near
+#: come closer than this somewhere, the same figure at a fraction of the cost)
+SCREEN = 0.01
 
 
 @dataclass(frozen=True)
@@ -110,13 +116,15 @@ class Found:
         return int(self.point.size)
 
 
-def avoid(problem: Problem, store: CandidateStore, timings: Timings) -> Avoidance:
+def avoid(problem: Problem, store: CandidateStore, timings: Timings) -> tuple[Avoidance, choose.Solved]:
     """The lazy rounds (module docstring) on the candidate ``store``; a no-op without obstacles.
-    Raises ``UnreachableError`` when no clear plan exists (the programme's own error, which names
-    collisions as a reason) or the plan still collides after ``MAX_ROUNDS``."""
+    -> ``(what they did, the segments their last round solved on the store as it now is)`` (the
+    safe-motion stage starts from those). Raises ``UnreachableError`` when no clear plan exists
+    (the programme's own error, which names collisions as a reason) or the plan still collides
+    after ``MAX_ROUNDS``."""
     model = cache.model_for(problem.cell, problem.toolpath)
     if model is None or len(problem.toolpath) == 0:
-        return Avoidance(enabled=model is not None)
+        return Avoidance(enabled=model is not None), {}
     t_start = time.perf_counter()
     segs = problem.segments()
     solved: choose.Solved = {}
@@ -176,6 +184,8 @@ def avoid(problem: Problem, store: CandidateStore, timings: Timings) -> Avoidanc
         _refuse(problem, found)
     notes = _warnings(marked_points, n_moves)
     del colliding  # counted with repeats; the store holds the marks
+    if store.mask_edits != edits:
+        solved = {}
     return Avoidance(
         enabled=True,
         rounds=rounds,
@@ -186,7 +196,7 @@ def avoid(problem: Problem, store: CandidateStore, timings: Timings) -> Avoidanc
         pairs=dict(pairs),
         seconds=time.perf_counter() - t_start,
         warnings=tuple(notes),
-    )
+    ), solved
 
 
 def recheck(
@@ -215,17 +225,75 @@ def recheck(
     return bool(len(found))
 
 
+class _Proven:
+    """What the checks of one run's plans proved clear, so that a later round (or the safe-motion
+    stage's rechecks) does not check it again: the plan's poses by ``(point, γ index, branch)``
+    with their clearance, the moves between CL points by ``(point, γ index before, γ index at it,
+    branch)``. A pose depends only on these (its twins of A4 / A6 by ±360° place every capsule
+    alike), a move as the controller runs it too. Kept per ``Problem`` (``_proven``)."""
+
+    def __init__(self) -> None:
+        self.pose_keys = np.zeros(0, dtype=np.int64)
+        self.pose_clear = np.zeros(0)
+        self.move_keys = np.zeros(0, dtype=np.int64)
+
+    def poses(self, keys: I64) -> tuple[NDArray[np.bool_], F64]:
+        """``(known (n,), clearance (n,))`` of the poses ``keys``."""
+        if self.pose_keys.size == 0:
+            return np.zeros(keys.size, dtype=bool), np.full(keys.size, np.nan)
+        at = np.minimum(np.searchsorted(self.pose_keys, keys), self.pose_keys.size - 1)
+        known = self.pose_keys[at] == keys
+        return known, np.where(known, self.pose_clear[at], np.nan)
+
+    def add_poses(self, keys: I64, clear: F64) -> None:
+        k = np.concatenate([self.pose_keys, keys])
+        c = np.concatenate([self.pose_clear, clear])
+        k, first = np.unique(k, return_index=True)
+        self.pose_keys, self.pose_clear = k, c[first]
+
+    def moves(self, keys: I64) -> NDArray[np.bool_]:
+        return np.isin(keys, self.move_keys)
+
+    def add_moves(self, keys: I64) -> None:
+        self.move_keys = np.union1d(self.move_keys, keys)
+
+
+_PROVEN: dict[int, tuple[weakref.ref[Problem], _Proven]] = {}
+
+
+def _proven(problem: Problem) -> _Proven:
+    """The memo of ``problem`` (dropped with it)."""
+    hit = _PROVEN.get(id(problem))
+    if hit is not None and hit[0]() is problem:
+        return hit[1]
+    for k in [k for k, (ref, _) in _PROVEN.items() if ref() is None]:
+        del _PROVEN[k]
+    memo = _Proven()
+    _PROVEN[id(problem)] = (weakref.ref(problem), memo)
+    return memo
+
+
 def find(model: CollisionModel, problem: Problem, rows: assemble.Rows, path: I64) -> Found:
     """The colliding choices of a plan: its poses ``rows.q (N, 6)`` (grid indices ``path (N,)``),
     the departures at its reconfiguration points, and the moves between consecutive CL points of a
-    segment (joint-linear; the moves through the clear height are the safe-motion stage's)."""
+    segment (joint-linear; the moves through the clear height are the safe-motion stage's). What an
+    earlier plan of the same problem proved clear is not checked again (``_Proven``)."""
     n = len(problem.toolpath)
+    M = problem.M
+    memo = _proven(problem)
     dep = sorted(rows.departures)
     q_dep = np.array([rows.departures[j][1] for j in dep]).reshape(-1, 6)
-    poses = check_joints(model, np.vstack([rows.q, q_dep]), exact_below=POSE_EXACT)
-    c_pose = poses.clearance[:n].astype(float)
-    c_dep = poses.clearance[n:].astype(float)
+    branch = np.asarray(rows.branch, dtype=np.int64)
+    pose_key = (np.arange(n, dtype=np.int64) * M + path) * 8 + branch
+    known, c_known = memo.poses(pose_key)
+    todo = np.flatnonzero(~known)
+    poses = check_joints(model, np.vstack([rows.q[todo], q_dep]), exact_below=POSE_EXACT)
+    c_pose = c_known.copy()
+    c_pose[todo] = poses.clearance[: todo.size].astype(float)
+    c_dep = poses.clearance[todo.size :].astype(float)
     need = ROOM  # a pose this close is refused too (the sweeps need the room)
+    clear_new = todo[c_pose[todo] > need]
+    memo.add_poses(pose_key[clear_new], c_pose[clear_new])
     bad = np.flatnonzero(c_pose <= need)
     pts = [bad]
     gam = [path[bad]]
@@ -253,25 +321,31 @@ def find(model: CollisionModel, problem: Problem, rows: assemble.Rows, path: I64
         q0 = rows.q[j - 1].copy()
         c0 = c_pose[j - 1].copy()
         g0 = path[j - 1].copy()
+        plain = np.ones(j.size, dtype=bool)  # the move starts at the CL pose (not a departure)
         for i, jd in enumerate(dep):
             at = np.flatnonzero(j - 1 == jd)
             q0[at] = q_dep[i]
             c0[at] = c_dep[i]
             g0[at] = gi[i] % problem.M
+            plain[at] = False
         q1, c1 = rows.q[j], c_pose[j]
-        both = (c0 > need) & (c1 > need)
+        move_key = ((j * M + g0) * M + path[j]) * 8 + branch[j]
+        both = (c0 > need) & (c1 > need) & ~(plain & memo.moves(move_key))
         j, q0, q1, c0, c1, g0 = j[both], q0[both], q1[both], c0[both], c1[both], g0[both]
+        plain, move_key = plain[both], move_key[both]
         D = np.abs(q1 - q0) @ model.reach
         unsure = 0.5 * (c0 + c1 - D) <= 0  # clear all along otherwise (docs/collision.md, Moves)
+        memo.add_moves(move_key[plain & ~unsure])
         if unsure.any():
             g1 = path[j[unsure]]
             sc = _lin_sweep(problem, model, j[unsure], g0[unsure], g1, q0[unsure])
             bad_mv = sc <= 0
-            hit = j[unsure][bad_mv]
-            pts.append(hit)
-            gam.append(path[hit])
-            br.append(rows.branch[hit])
-            mv.append(np.ones(hit.size, dtype=bool))
+            memo.add_moves(move_key[unsure][plain[unsure] & ~bad_mv])
+            into = j[unsure][bad_mv]
+            pts.append(into)
+            gam.append(path[into])
+            br.append(rows.branch[into])
+            mv.append(np.ones(into.size, dtype=bool))
             prev.append(g0[unsure][bad_mv])
             q_from.append(q0[unsure][bad_mv])
     point = np.concatenate(pts).astype(np.int64)
@@ -436,7 +510,7 @@ def _check_rows(
         check = (reason == Reason.FEASIBLE) & branches[:, lo:hi, None]
         checked += int(check.sum())
         need = ROOM
-        res = check_block(model, q, check, exact_below=need)
+        res = check_block(model, q, check, exact_below=need, decide=True)  # marked at <= ROOM
         col = (res.clearance <= need) & check
         hit[:, lo:hi] = col
         if not col.any():
@@ -494,7 +568,7 @@ def summary(plan: Plan, avoidance: Avoidance) -> dict[str, Any]:
         return {}
     objects = []
     q = np.asarray(plan.q, dtype=float)
-    for res in clearance_by_obstacle(model, q, exact_below=EXACT_BELOW):
+    for res in clearance_by_obstacle(model, q, exact_below=EXACT_BELOW, screen=SCREEN):
         j = int(np.argmin(res.clearance)) if res.clearance.size else -1
         c = float(res.clearance[j]) if j >= 0 else float("inf")
         oi = int(res.obstacle[j]) if j >= 0 else -1
