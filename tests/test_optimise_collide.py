@@ -97,7 +97,15 @@ def test_the_plan_turns_away_from_an_object_where_the_free_plan_would_hit_it(fre
     assert plan.kappa.sum() <= plan0.kappa.sum() * (1 + 1e-9)
 
 
-def test_an_object_in_the_way_at_every_gamma_is_named_in_the_error(free):
+@pytest.mark.parametrize("windows", [False, True], ids=["whole store", "windowed store"])
+def test_an_object_in_the_way_at_every_gamma_is_named_in_the_error(free, windows, monkeypatch):
+    """Also from a windowed store (a long path): the error's text reads the marks through the
+    store's interface, not its whole-path array."""
+    from postproc.optimise import store
+
+    if windows:
+        monkeypatch.setattr(store, "WHOLE_STORE_BYTES", 0)
+        monkeypatch.setattr(store, "WINDOW_CACHE_BYTES", 1)
     cell0, plan0 = free
     mid = len(plan0) // 2
     # a 20 mm cube on the tool axis 160 mm above the tool tip: the coaxial spindle body meets it at

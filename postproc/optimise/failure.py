@@ -202,6 +202,6 @@ def code_text(
         model = cache.model_for(problem.cell, problem.toolpath)
         if model is not None:
             mask = np.zeros((8, 1, problem.M), dtype=bool)
-            mask[branches, 0] = store.reason[branches, j] == Reason.COLLISION
+            mask[branches, 0] = store.reasons(j, j + 1)[branches, 0] == Reason.COLLISION
             return describe_pairs(model, problem.ik(j, j + 1)[0], mask)
     return Reason(code).label
