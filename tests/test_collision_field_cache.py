@@ -57,8 +57,8 @@ def same(a: DistanceField, b: DistanceField) -> None:
 def test_a_hit_is_the_field_a_build_gives(cache_dir: Path, builds: list[int]) -> None:
     V, F = mesh()
     fresh = build_field(V, F, SPACING, BAND, 4, COARSE)
-    first = fieldcache.cached_field(V, F, SPACING, BAND, COARSE)
-    second = fieldcache.cached_field(V, F, SPACING, BAND, COARSE)
+    first = fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE)
+    second = fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE)
     assert len(builds) == 1  # the second came from the file
     same(first, fresh)
     same(second, fresh)
@@ -70,7 +70,7 @@ def test_anything_the_field_depends_on_gives_another_key(
     change: str, cache_dir: Path, builds: list[int], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     V, F = mesh()
-    fieldcache.cached_field(V, F, SPACING, BAND, COARSE)
+    fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE)
     spacing, band, coarse = SPACING, BAND, COARSE
     if change == "vertex":
         V = V.copy()
@@ -85,7 +85,7 @@ def test_anything_the_field_depends_on_gives_another_key(
         coarse = COARSE + 0.01
     else:
         monkeypatch.setattr(fieldcache, "_CODE", b"another version of the code")
-    got = fieldcache.cached_field(V, F, spacing, band, coarse)
+    got = fieldcache.cached_field(V, F, spacing, band, coarse_band=coarse)
     assert len(builds) == 2
     same(got, build_field(V, F, spacing, band, 4, coarse))
     assert len(list(cache_dir.glob("*.npz"))) == 2
@@ -104,7 +104,7 @@ def test_a_damaged_or_foreign_file_is_never_served(
     damage: str, cache_dir: Path, builds: list[int]
 ) -> None:
     V, F = mesh()
-    fieldcache.cached_field(V, F, SPACING, BAND, COARSE)
+    fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE)
     (path,) = cache_dir.glob("*.npz")
     if damage == "garbage":
         path.write_bytes(b"not a field")
@@ -120,10 +120,10 @@ def test_a_damaged_or_foreign_file_is_never_served(
         key = path.stem if damage == "bad_dtype" else fieldcache.field_key(
             other[0], other[1], SPACING, BAND, COARSE, 4)
         np.savez(path, key=np.array(key), **arrays)  # type: ignore[arg-type]
-    got = fieldcache.cached_field(V, F, SPACING, BAND, COARSE)
+    got = fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE)
     assert len(builds) == 2  # rebuilt, not read
     same(got, build_field(V, F, SPACING, BAND, 4, COARSE))
-    again = fieldcache.cached_field(V, F, SPACING, BAND, COARSE)  # the rebuilt file replaced it
+    again = fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE)  # the rebuilt file replaced it
     assert len(builds) == 2
     same(again, got)
 
@@ -132,7 +132,7 @@ def test_concurrent_writers_leave_one_whole_file(cache_dir: Path) -> None:
     V, F = mesh()
     out: list[DistanceField] = []
     def run() -> None:
-        out.append(fieldcache.cached_field(V, F, SPACING, BAND, COARSE))
+        out.append(fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE))
 
     threads = [threading.Thread(target=run) for _ in range(4)]
     for t in threads:
@@ -154,13 +154,13 @@ def test_the_folder_is_trimmed_least_recently_used_first(
     cache_dir: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     V, F = mesh()
-    fieldcache.cached_field(V, F, SPACING, BAND, COARSE)
+    fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE)
     (first,) = cache_dir.glob("*.npz")
     size = first.stat().st_size
     monkeypatch.setattr(fieldcache, "LIMIT_BYTES", int(2.5 * size))
-    fieldcache.cached_field(*mesh(0.5), SPACING, BAND, COARSE)
+    fieldcache.cached_field(*mesh(0.5), SPACING, BAND, coarse_band=COARSE)
     os.utime(first, (1.0, 1.0))  # the first is now the least recently used
-    fieldcache.cached_field(*mesh(1.0), SPACING, BAND, COARSE)
+    fieldcache.cached_field(*mesh(1.0), SPACING, BAND, coarse_band=COARSE)
     names = {p.name for p in cache_dir.glob("*.npz")}
     assert first.name not in names and len(names) == 2
 
@@ -170,8 +170,8 @@ def test_off_builds_and_writes_nothing(
 ) -> None:
     monkeypatch.setenv("POSTPROC_FIELD_CACHE", "off")
     V, F = mesh()
-    fieldcache.cached_field(V, F, SPACING, BAND, COARSE)
-    fieldcache.cached_field(V, F, SPACING, BAND, COARSE)
+    fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE)
+    fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE)
     assert len(builds) == 2
     assert not cache_dir.exists()
 
@@ -184,7 +184,7 @@ def test_an_unwritable_folder_leaves_the_run_as_it_is(
     monkeypatch.setenv("POSTPROC_CACHE_DIR", str(blocker))
     monkeypatch.delenv("POSTPROC_FIELD_CACHE", raising=False)
     V, F = mesh()
-    got = fieldcache.cached_field(V, F, SPACING, BAND, COARSE)
+    got = fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE)
     same(got, build_field(V, F, SPACING, BAND, 4, COARSE))
     assert len(builds) == 1
 
@@ -194,8 +194,8 @@ def test_without_readable_sources_nothing_is_cached(
 ) -> None:
     monkeypatch.setattr(fieldcache, "_CODE", b"")  # as when field.py's source could not be read
     V, F = mesh()
-    fieldcache.cached_field(V, F, SPACING, BAND, COARSE)
-    fieldcache.cached_field(V, F, SPACING, BAND, COARSE)
+    fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE)
+    fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE)
     assert len(builds) == 2 and not cache_dir.exists()
 
 
@@ -205,5 +205,5 @@ def test_a_killed_runs_temporary_file_is_removed_a_running_ones_kept(cache_dir: 
     old.write_bytes(b"half a field")
     fresh.write_bytes(b"half a field")
     os.utime(old, (1.0, 1.0))  # long before STALE_TMP_S
-    fieldcache.cached_field(*mesh(), SPACING, BAND, COARSE)
+    fieldcache.cached_field(*mesh(), SPACING, BAND, coarse_band=COARSE)
     assert not old.exists() and fresh.exists()

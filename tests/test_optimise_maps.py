@@ -55,6 +55,16 @@ def worst(kappa: np.ndarray, reason: np.ndarray) -> tuple[np.float32, int]:
     return k, max(reason.ravel().tolist(), key=lambda c: SEVERITY[c])
 
 
+def assert_each_cell_is_the_worst_of_its_block(k, r, pe, ge, kappa, reason) -> None:  # type: ignore[no-untyped-def]
+    """Shown cell (i, j) of ``k, r`` holds the worst of the full map's block ``pe[i]:pe[i+1]`` ×
+    ``ge[j]:ge[j+1]`` of ``kappa, reason``."""
+    for i in range(pe.size - 1):
+        for j in range(ge.size - 1):
+            block = np.s_[pe[i]:pe[i + 1], ge[j]:ge[j + 1]]
+            want_k, want_r = worst(kappa[block], reason[block])
+            np.testing.assert_equal(k[i, j], want_k)
+            assert r[i, j] == want_r
+
 def whole(kappa: np.ndarray, reason: np.ndarray, monkeypatch: pytest.MonkeyPatch) -> GammaMap:
     """The map with one row per point, whatever its length (the reference)."""
     with monkeypatch.context() as mp:
@@ -120,12 +130,7 @@ def test_readers_reduce_bins_of_bins_as_from_the_whole_map(monkeypatch) -> None:
             np.testing.assert_array_equal(got, want)
     k, r, pe, ge = reduce_map(binned, 33, 7)  # any other: bins of whole rows, still the worst
     assert np.isin(pe, binned.point_edges).all() and pe.size - 1 <= 33
-    for i in range(pe.size - 1):
-        for j in range(ge.size - 1):
-            block = np.s_[pe[i]:pe[i + 1], ge[j]:ge[j + 1]]
-            want_k, want_r = worst(kappa[block], reason[block])
-            np.testing.assert_equal(k[i, j], want_k)
-            assert r[i, j] == want_r
+    assert_each_cell_is_the_worst_of_its_block(k, r, pe, ge, kappa, reason)
 
 
 @settings(max_examples=60, deadline=None)
@@ -145,12 +150,7 @@ def test_every_shown_cell_of_a_binned_map_is_the_worst_of_its_points(n, m, rows,
     assert pe[0] == 0 and pe[-1] == n and pe.size - 1 <= cols and np.isin(pe, gmap.point_edges).all()
     if rows > display or n <= rows:  # room for the display bins: that reader is exact
         np.testing.assert_array_equal(shown, bin_edges(n, display))
-    for i in range(pe.size - 1):
-        for j in range(ge.size - 1):
-            block = np.s_[pe[i]:pe[i + 1], ge[j]:ge[j + 1]]
-            want_k, want_r = worst(kappa[block], reason[block])
-            np.testing.assert_equal(k[i, j], want_k)
-            assert r[i, j] == want_r
+    assert_each_cell_is_the_worst_of_its_block(k, r, pe, ge, kappa, reason)
 
 
 class FakeStore:

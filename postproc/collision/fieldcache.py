@@ -1,6 +1,6 @@
 """Distance fields kept on disk between runs, keyed by their content.
 
-``cached_field(vertices, faces, spacing, band, coarse_band) -> DistanceField``: the same field as
+``cached_field(vertices, faces, spacing, band, coarse_band=...) -> DistanceField``: the same field as
 ``field.build_field`` with those arguments, read from the cache when an earlier run built it and
 built (then stored) otherwise. A part or a fixture mesh usually stays the same from one run to the
 next while the CL file changes, and its field takes seconds to build (a 200k-triangle part about
@@ -107,11 +107,13 @@ def cached_field(
     faces: NDArray[np.integer],
     spacing: float,
     band: float,
+    *,
     coarse_band: float = 0.0,
     coarse_factor: int = 4,
 ) -> DistanceField:
     """``build_field(vertices, faces, spacing, band, coarse_factor, coarse_band)``, from the cache
-    when it holds this field (module docstring)."""
+    when it holds this field (module docstring); the two settings by keyword, since ``build_field``
+    takes them positionally in the other order."""
     V = np.asarray(vertices, dtype=np.float64)
     F = np.asarray(faces, dtype=np.int64)
     if not enabled() or code_version() is None:
