@@ -37,6 +37,7 @@ import dataclasses
 import time
 import weakref
 from collections import Counter
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -438,12 +439,11 @@ def mark(
     pts, gam, br = found.point[pose], found.gamma[pose], found.branch[pose]
     if pts.size == 0:
         return checked, colliding, pairs
-    # the choice itself first: the plan's check found it colliding, whatever the block query's
-    # bounds (both are lower bounds, computed at other samples) say about it
-    for j, g, b in zip(pts.tolist(), gam.tolist(), br.tolist(), strict=True):
-        reason = np.zeros((8, M), dtype=np.uint8)
-        reason[b, g] = Reason.COLLISION
-        st.forbid(j, reason)
+    # the choice itself is marked whatever the block query's bounds (both are lower bounds,
+    # computed at other samples) say about it: the plan's check found it colliding. The marks are
+    # written once at the end (one ``forbid`` per point): the queries below look only at γ values
+    # outside those already checked here, and skip the choices themselves
+    cells: list[tuple[I64, I64, I64]] = [(pts, br, gam)]
     order = np.argsort(pts, kind="stable")
     pts, gam, br = pts[order], gam[order], br[order]
     _, first = np.unique(pts, return_index=True)
@@ -452,7 +452,8 @@ def mark(
     if full:
         branches[:] = True
         every = np.broadcast_to(np.arange(M), (pts.size, M))
-        hit, c = _check_rows(problem, store, model, pts, every, branches, pairs)
+        hit, c = _check_rows(problem, store, model, pts, every, branches, pairs, cells, skip=(br, gam))
+        _forbid_cells(st, M, *(np.concatenate(x) for x in zip(*cells, strict=True)))
         return checked + c, colliding + int(hit.sum()), pairs
     idx = np.arange(pts.size)
     branches[br, idx] = True
@@ -462,9 +463,11 @@ def mark(
     right = np.full(pts.size, WINDOW, dtype=np.int64)
     rows = idx  # which choice each query row belongs to
     rel = np.broadcast_to(np.arange(-WINDOW, WINDOW + 1), (pts.size, span))  # offsets from the choice
+    skip: tuple[I64, I64] | None = (br, np.full(pts.size, WINDOW, dtype=np.int64))  # the choices
     while rows.size:
         cols = (gam[rows, None] + rel) % M
-        hit, c = _check_rows(problem, store, model, pts[rows], cols, branches[:, rows], pairs)
+        hit, c = _check_rows(problem, store, model, pts[rows], cols, branches[:, rows], pairs, cells, skip)
+        skip = None
         checked += c
         colliding += int(hit.sum())
         # a side whose outermost γ collides goes on further, until the whole circle is covered
@@ -478,6 +481,7 @@ def mark(
         right[go_r] += span
         rows = np.concatenate([go_l, go_r])
         rel = np.concatenate(new_rel).reshape(-1, span)
+    _forbid_cells(st, M, *(np.concatenate(x) for x in zip(*cells, strict=True)))
     return checked, colliding, pairs
 
 
@@ -489,18 +493,27 @@ def _check_rows(
     cols: I64,
     branches: NDArray[np.bool_],
     pairs: Counter[tuple[str, str]],
+    cells: list[tuple[I64, I64, I64]],
+    skip: tuple[I64, I64] | None = None,
 ) -> tuple[NDArray[np.bool_], int]:
     """Check the candidates at CL points ``pts (P,)``, γ grid indices ``cols (P, W)``, of the branches
-    ``branches (8, P)`` that are otherwise feasible, and mark the colliding ones in the store ->
-    ``(collides (8, P, W), candidates checked)``."""
+    ``branches (8, P)`` that are otherwise feasible (and not ``skip = (branch (P,), column (P,))``,
+    one per row), and add the colliding ones to ``cells`` as ``(points, branches, γ indices)`` for
+    the caller to mark (``_forbid_cells``) -> ``(collides (8, P, W), candidates checked)``. The chunks
+    of points are queried by ``problem.threads`` workers (numpy releases the GIL in its loops) on
+    the store as it was at the call, so the result does not depend on the thread count."""
     P, W = cols.shape
     hit = np.zeros((8, P, W), dtype=bool)
-    checked = 0
+    if P == 0:
+        return hit, 0
     tcp_T_flange = problem.tcp_T_flange
     st = store
     names_p, names_o = model.part_names, model.env.names
-    for lo in range(0, P, POINT_CHUNK):
-        hi = min(P, lo + POINT_CHUNK)
+    threads = max(1, int(problem.threads))
+    size = max(16, min(POINT_CHUNK, -(-P // threads)))  # every worker gets a chunk of a small call too
+
+    def query(lo: int) -> tuple[int, int, NDArray[np.bool_], NDArray[np.int16], NDArray[np.int16]]:
+        hi = min(P, lo + size)
         p = pts[lo:hi]
         cc = cols[lo:hi]
         coeffs = kernel.linear_pose_coeffs(problem.R0[p], problem.p[p], tcp_T_flange)  # (p, 12, 3)
@@ -508,24 +521,43 @@ def _check_rows(
         q, _ = kernel.ik_block(problem.kp, np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, cs)))
         reason = np.take_along_axis(st.reasons_at(p), cc[None], axis=2)  # (8, p, W)
         check = (reason == Reason.FEASIBLE) & branches[:, lo:hi, None]
-        checked += int(check.sum())
-        need = ROOM
-        res = check_block(model, q, check, exact_below=need, decide=True)  # marked at <= ROOM
-        col = (res.clearance <= need) & check
+        if skip is not None:
+            check[skip[0][lo:hi], np.arange(hi - lo), skip[1][lo:hi]] = False
+        res = check_block(model, q, check, exact_below=ROOM, decide=True)  # marked at <= ROOM
+        col = (res.clearance <= ROOM) & check
+        return int(check.sum()), hi, col, res.part[col], res.obstacle[col]
+
+    starts = list(range(0, P, size))
+    if threads > 1 and len(starts) > 1:
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            results = list(pool.map(query, starts))
+    else:
+        results = [query(lo) for lo in starts]
+    checked = 0
+    for lo, (c, hi, col, part, obst) in zip(starts, results, strict=True):
+        checked += c
         hit[:, lo:hi] = col
         if not col.any():
             continue
-        b, i, w = np.nonzero(col)
-        for (pp, oo), num in Counter(zip(res.part[b, i, w].tolist(), res.obstacle[b, i, w].tolist(),
-                                        strict=True)).items():
+        for (pp, oo), num in Counter(zip(part.tolist(), obst.tolist(), strict=True)).items():
             pairs[(_name(names_p, pp), _name(names_o, oo))] += num
-        for ii in np.unique(i).tolist():
-            r = np.zeros((8, problem.M), dtype=np.uint8)
-            sel = col[:, ii]  # (8, W)
-            bb, ww = np.nonzero(sel)
-            r[bb, cc[ii, ww]] = Reason.COLLISION
-            st.forbid(int(p[ii]), r)
+        b, i, w = np.nonzero(col)
+        cells.append((pts[lo + i], b, cols[lo + i, w]))
     return hit, checked
+
+
+def _forbid_cells(store: CandidateStore, M: int, point: I64, branch: I64, gamma: I64) -> None:
+    """Mark the candidates ``(point, branch, γ grid index) (K,)`` ``Reason.COLLISION`` (where they
+    are feasible: ``forbid``), one ``forbid`` per point."""
+    if point.size == 0:
+        return
+    uniq, inv = np.unique(point, return_inverse=True)
+    for lo in range(0, uniq.size, POINT_CHUNK):  # (256, 8, M) bytes at a time
+        sel = np.flatnonzero((inv >= lo) & (inv < lo + POINT_CHUNK))
+        r = np.zeros((min(POINT_CHUNK, uniq.size - lo), 8, M), dtype=np.uint8)
+        r[inv[sel] - lo, branch[sel], gamma[sel] % M] = Reason.COLLISION
+        for u, j in enumerate(uniq[lo : lo + POINT_CHUNK].tolist()):
+            store.forbid(j, r[u])
 
 
 def _name(names: tuple[str, ...], k: int) -> str:
