@@ -184,3 +184,42 @@ def test_joint_moves_are_never_called_clear_where_dense_samples_touch() -> None:
     assert not np.any((sw.clearance > 0) & (dense <= 0))
     clear = sw.clearance > 0  # a positive bound is a bound: never above the dense samples' smallest
     assert np.all(sw.clearance[clear] <= dense[clear] + 1e-9)
+
+
+def test_a_pose_table_is_computed_once_and_stays_a_lower_bound_for_the_poses_it_serves(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The search's plan poses and the motion checker's CL motion ends share one table per pose:
+    the same as the capsule table but for a tiny allowance, served again without a query (also for
+    axis values within ``POSE_QUANTUM``), and never above the clearance of the pose it serves."""
+    from postproc.collision import sweep
+
+    robot_cell = _cell(60.0, [0.0, 0.0, 0.0])
+    mid = K.fk(robot_cell.robot, (Q0 + Q1)[None] / 2)[0, :3, 3]  # type: ignore[attr-defined]
+    model = prepare(_cell(60.0, list(mid * 1000)))
+    q = Q0 + np.linspace(0.0, 1.0, 40)[:, None] * (Q1 - Q0)
+    caps = sweep.all_capsules(model)
+    C0, O0 = sweep.capsule_table(model, q, caps, 0.02)
+    assert (C0 < 0.05).any(), "some poses near the wall"
+    C1, O1 = sweep.pose_table(model, q, 0.02)
+    allowance = sweep.POSE_QUANTUM * caps.lever.sum(axis=1)
+    assert np.all(allowance < 1e-7)
+    assert np.allclose(C1, C0 - allowance, rtol=0, atol=1e-12) and np.array_equal(O1, O0)
+    queried: list[int] = []
+    real = sweep.capsule_table
+
+    def counting(model, q, caps, exact_below, mask=None):  # type: ignore[no-untyped-def]
+        queried.append(q.shape[0])
+        return real(model, q, caps, exact_below, mask)
+
+    monkeypatch.setattr(sweep, "capsule_table", counting)
+    k = np.rint(q / sweep.POSE_QUANTUM)
+    near = (k + 0.3) * sweep.POSE_QUANTUM  # the same multiples of the quantum, other axis values
+    C2, _ = sweep.pose_table(model, near, 0.02)
+    assert queried == [] and np.array_equal(C2, C1), "served from the table"
+    own, _ = real(model, near, caps, 0.02)
+    assert np.all(C2 <= own + 1e-12), "a lower bound at the pose it serves"
+    C3, _ = sweep.pose_table(model, q, 0.05)  # another resolution: another table
+    assert queried == [40]
+    C4, _ = real(model, q, caps, 0.05)
+    assert np.allclose(C3, C4 - allowance, rtol=0, atol=1e-12)

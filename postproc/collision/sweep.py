@@ -17,6 +17,8 @@ of the safe-motion work).
 
 from __future__ import annotations
 
+import threading
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +35,10 @@ MAX_SAMPLES = 200_000  # per call: a move that would need more is refused (Value
 #: the capsule's motion along it)
 CAPSULE_RESOLVE = 0.02
 MAX_HALVINGS = 40  # of a piece in ``_refine``: far more than any finite motion needs down to ``step``
+#: rad: ``pose_table`` serves a pose from the table of one whose axis values round to the same
+#: multiples of this (each capsule's clearance lowered by the most it can move over that much)
+POSE_QUANTUM = 1e-9
+POSE_MEMO_ROWS = 500_000  # poses kept per model by ``pose_table`` (about 10 MB with 16 capsules)
 
 
 @dataclass(frozen=True)
@@ -228,7 +234,7 @@ def check_paths(
     np.add.at(travel_q, owner, dq)
     # the ends, each pose once (consecutive paths of a program share them)
     ends, back = np.unique(np.concatenate([q[first], q[last]]), axis=0, return_inverse=True)
-    ends_c, ends_o = capsule_table(model, ends, caps, max(CAPSULE_RESOLVE, s))
+    ends_c, ends_o = pose_table(model, ends, max(CAPSULE_RESOLVE, s))
     ends_c, ends_o = ends_c[back.ravel()], ends_o[back.ravel()]
     c0, c1 = ends_c[:K], ends_c[K:]
     bound = _piece_bound(c0, c1, travel_q @ caps.lever.T)  # (K, caps)
@@ -312,6 +318,72 @@ def capsule_table(
     sub_lo[m], sub_ob[m] = c, o
     lo[rows], ob[rows] = sub_lo, sub_ob
     return lo, ob
+
+
+class _PoseMemo:
+    """The capsule tables of the poses ``pose_table`` resolved for one model, by their axis values
+    rounded to ``POSE_QUANTUM`` and the resolution asked for."""
+
+    def __init__(self) -> None:
+        self.rows: dict[tuple[float, bytes], int] = {}
+        self.C: Array = np.zeros((0, 0))
+        self.O: NDArray[np.int16] = np.zeros((0, 0), dtype=np.int16)
+        self.lock = threading.Lock()
+
+
+_MEMOS: dict[int, tuple[weakref.ref[CollisionModel], _PoseMemo]] = {}
+_MEMOS_LOCK = threading.Lock()
+
+
+def _memo(model: CollisionModel) -> _PoseMemo:
+    with _MEMOS_LOCK:
+        hit = _MEMOS.get(id(model))
+        if hit is not None and hit[0]() is model:
+            return hit[1]
+        for k in [k for k, (ref, _) in _MEMOS.items() if ref() is None]:
+            del _MEMOS[k]
+        memo = _PoseMemo()
+        _MEMOS[id(model)] = (weakref.ref(model), memo)
+        return memo
+
+
+def pose_table(model: CollisionModel, q: Array, exact_below: float) -> tuple[Array, NDArray[np.int16]]:
+    """``capsule_table`` of every capsule (``all_capsules``) at the poses ``q (n, 6)`` (finite),
+    resolved below ``exact_below``, each pose computed once per model: the search checks the plan's
+    poses, and the CL motions the motion checker sweeps start and end at them. A pose is served
+    from the table of a pose whose axis values round to the same multiples of ``POSE_QUANTUM``,
+    every clearance lowered by how far its capsule can move over that much (``lever``, about
+    1e-8 m), so the table is a lower bound at every pose it serves."""
+    caps = all_capsules(model)
+    q = np.asarray(q, dtype=float)
+    n, K = q.shape[0], len(caps)
+    key = np.rint(q / POSE_QUANTUM).astype(np.int64)
+    tag = [(exact_below, k.tobytes()) for k in key]
+    memo = _memo(model)
+    out_c = np.empty((n, K))
+    out_o = np.empty((n, K), dtype=np.int16)
+    with memo.lock:
+        at = np.array([memo.rows.get(t, -1) for t in tag], dtype=np.int64)
+        hit = np.flatnonzero(at >= 0)
+        if hit.size:
+            out_c[hit], out_o[hit] = memo.C[at[hit]], memo.O[at[hit]]
+    miss = np.flatnonzero(at < 0)
+    if miss.size == 0:
+        return out_c, out_o
+    _, first, inverse = np.unique(key[miss], axis=0, return_index=True, return_inverse=True)
+    C, O = capsule_table(model, q[miss[first]], caps, exact_below)
+    C = C - POSE_QUANTUM * caps.lever.sum(axis=1)
+    out_c[miss], out_o[miss] = C[inverse.ravel()], O[inverse.ravel()]
+    with memo.lock:
+        if len(memo.rows) + first.size > POSE_MEMO_ROWS or memo.C.shape[1:] != (K,):
+            memo.rows.clear()  # full (or another set of capsules): start again
+            memo.C, memo.O = np.zeros((0, K)), np.zeros((0, K), dtype=np.int16)
+        base = memo.C.shape[0]
+        memo.C = np.concatenate([memo.C, C])
+        memo.O = np.concatenate([memo.O, O])
+        for i, j in enumerate(miss[first].tolist()):
+            memo.rows[tag[j]] = base + i
+    return out_c, out_o
 
 
 def _piece_bound(c0: Array, c1: Array, D: Array) -> Array:

@@ -47,8 +47,15 @@ from numpy.typing import NDArray
 from postproc.collision import cache
 from postproc.collision.block import check_block
 from postproc.collision.model import CollisionModel
-from postproc.collision.query import EXACT_BELOW, check_joints, clearance_by_obstacle
-from postproc.collision.sweep import MAX_SAMPLES, check_joint_moves, check_paths, joint_move_samples
+from postproc.collision.query import EXACT_BELOW, clearance_by_obstacle
+from postproc.collision.sweep import (
+    CAPSULE_RESOLVE,
+    MAX_SAMPLES,
+    check_joint_moves,
+    check_paths,
+    joint_move_samples,
+    pose_table,
+)
 from postproc.errors import InfeasiblePoint, UnreachableError
 from postproc.motion import sample as S
 from postproc.optimise import assemble, choose, kernel
@@ -67,7 +74,7 @@ DROP_ROUNDS = 2  # as ``safe.SMALL_ROUNDS``: the safe-motion stage's rounds that
 POINT_CHUNK = 256  # CL points per block query (bounds the joint values held at once)
 #: clearances of the plan's poses are resolved up to this (m), so that most moves between clear
 #: poses are proven clear by their ends alone (``find``)
-POSE_EXACT = 0.02
+POSE_EXACT = CAPSULE_RESOLVE  # the sweeps' resolution: their tables of these poses are shared
 #: the sweep step (m) of the moves between CL points: a move is proven clear by samples whose
 #: clearance exceeds half the step (docs/collision.md, Moves)
 STEP = 0.001
@@ -288,10 +295,10 @@ def find(model: CollisionModel, problem: Problem, rows: assemble.Rows, path: I64
     pose_key = (np.arange(n, dtype=np.int64) * M + path) * 8 + branch
     known, c_known = memo.poses(pose_key)
     todo = np.flatnonzero(~known)
-    poses = check_joints(model, np.vstack([rows.q[todo], q_dep]), exact_below=POSE_EXACT)
+    c_new = _pose_clearance(model, np.vstack([rows.q[todo], q_dep]))
     c_pose = c_known.copy()
-    c_pose[todo] = poses.clearance[: todo.size].astype(float)
-    c_dep = poses.clearance[todo.size :].astype(float)
+    c_pose[todo] = c_new[: todo.size]
+    c_dep = c_new[todo.size :]
     need = ROOM  # a pose this close is refused too (the sweeps need the room)
     clear_new = todo[c_pose[todo] > need]
     memo.add_poses(pose_key[clear_new], c_pose[clear_new])
@@ -358,6 +365,18 @@ def find(model: CollisionModel, problem: Problem, rows: assemble.Rows, path: I64
         prev=np.concatenate(prev).astype(np.int64),
         q_from=np.concatenate(q_from),
     )
+
+
+def _pose_clearance(model: CollisionModel, q: F64) -> F64:
+    """``(n,)`` the clearance of the poses ``q (n, 6)`` over every capsule, resolved below
+    ``POSE_EXACT`` (+inf for a row that is not finite): through ``sweep.pose_table``, whose tables the
+    motion checker's sweeps of the CL motions find again at their ends."""
+    out = np.full(q.shape[0], np.inf)
+    ok = np.flatnonzero(np.isfinite(q).all(axis=1))
+    if ok.size:
+        C, _ = pose_table(model, q[ok], POSE_EXACT)
+        out[ok] = C.min(axis=1) if C.shape[1] else np.inf
+    return out
 
 
 def _lin_sweep(problem: Problem, model: CollisionModel, j: I64, g0: I64, g1: I64, q0: F64) -> F64:
