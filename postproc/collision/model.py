@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -35,6 +36,7 @@ from postproc.collision.geometry import point_box_distance
 from postproc.collision.setup import CollisionSetup, Obstacle, ToolBody
 from postproc.robot.capsules import LinkCapsules
 from postproc.robot.model import Cell, Robot
+from postproc.threads import configured_threads
 
 Array = NDArray[np.float64]
 TCP = 7  # frame index of capsules given in the tcp frame
@@ -279,10 +281,18 @@ def _environment(cell: Cell, setup: CollisionSetup, band: float, coarse_band: fl
     box_T_base = np.array([np.linalg.inv(base_T(o)) for o in boxes]).reshape(-1, 4, 4)
     box_half = np.array([np.asarray(o.size) / 2 for o in boxes]).reshape(-1, 3)
     mesh_T_base = np.array([np.linalg.inv(base_T(o)) for o in meshes]).reshape(-1, 4, 4)
-    fields = tuple(
-        cached_field(_arr(o.vertices), _arr(o.faces), setup.resolution, band, coarse_band=coarse_band)
-        for o in meshes
-    )
+
+    def field_of(o: Obstacle) -> DistanceField:
+        return cached_field(_arr(o.vertices), _arr(o.faces), setup.resolution, band, coarse_band=coarse_band)
+
+    # one mesh per worker thread (the distance transform releases the GIL; memory: one field's
+    # scratch per worker, about 40 bytes a node)
+    workers = min(configured_threads(), len(meshes))
+    if workers > 1:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            fields = tuple(pool.map(field_of, meshes))
+    else:
+        fields = tuple(field_of(o) for o in meshes)
     ordered = boxes + meshes
     margin = np.array([o.margin for o in ordered], dtype=float)
     part = np.array([o.part for o in ordered], dtype=bool)
