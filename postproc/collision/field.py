@@ -67,12 +67,12 @@ class DistanceField:
         f = (x - self.origin) * (1.0 / self.h)
         hi_idx = np.array(self.shape) - 1
         ic = np.rint(f)
-        outside = np.any((ic < 0) | (ic > hi_idx), axis=-1)
-        np.clip(ic, 0, hi_idx, out=ic)
-        ii = ic.astype(np.intp)
-        nx, ny, nz = self.shape
-        node = self.L.reshape(-1)[(ii[..., 0] * ny + ii[..., 1]) * nz + ii[..., 2]].astype(float)
-        d = f - ic
+        cl = np.clip(ic, 0, hi_idx)
+        outside = np.any(cl != ic, axis=-1)
+        _, ny, nz = self.shape
+        flat = cl.astype(np.intp) @ np.array([ny * nz, nz, 1], dtype=np.intp)  # the nearest node's index
+        node = self.L.reshape(-1)[flat].astype(float)
+        d = f - cl
         off = np.sqrt(np.einsum("...k,...k->...", d, d)) * self.h  # to that node (outside: the grid's edge)
         e = np.maximum(np.maximum(self.lo - x, x - self.hi), 0.0)
         box = np.sqrt(np.einsum("...k,...k->...", e, e))
