@@ -17,6 +17,7 @@ coarse first (spacing ``COARSE`` × h), fine (spacing h) only where the coarse b
 from __future__ import annotations
 
 import dataclasses
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
 
@@ -27,6 +28,7 @@ from postproc.collision.field import DistanceField
 from postproc.collision.geometry import point_box_distance, segment_box_distance
 from postproc.collision.model import TCP, Capsules, CollisionModel, Environment
 from postproc.robot.links import frame_axes
+from postproc.threads import configured_threads
 
 Array = NDArray[np.float64]
 EXACT_BELOW = 0.05  # m: clearances below this are resolved to the field's resolution
@@ -312,8 +314,8 @@ def clearance_by_obstacle(
     ok = np.isfinite(q).all(axis=1)
     placed = [(model.groups[g], *capsule_ends(model, q[ok], model.groups[g])) for g in model.groups
               if len(model.groups[g]) and ok.any()]  # the capsules placed once for every object
-    out = []
-    for j in range(len(model.env)):
+
+    def one(j: int) -> Clearance:
         env = only_obstacle(model.env, j)
         c = np.full(q.shape[0], FAR)
         p = np.full(q.shape[0], -1, np.int16)
@@ -330,8 +332,13 @@ def clearance_by_obstacle(
                 cc, pp, oo = cc.copy(), pp.copy(), oo.copy()
                 cc[redo], pp[redo], oo[redo] = again.clearance, again.part, again.obstacle
             c[ok], p[ok], o[ok] = cc, pp, oo
-        out.append(Clearance(c, p, np.where(o >= 0, j, -1).astype(np.int16)))
-    return out
+        return Clearance(c, p, np.where(o >= 0, j, -1).astype(np.int16))
+
+    workers = min(configured_threads(), len(model.env))  # the objects on the worker threads
+    if workers > 1:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            return list(pool.map(one, range(len(model.env))))
+    return [one(j) for j in range(len(model.env))]
 
 
 def capsule_ends(model: CollisionModel, q: Array, caps: Capsules) -> tuple[Array, Array]:

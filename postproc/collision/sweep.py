@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import threading
 import weakref
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +28,7 @@ from numpy.typing import NDArray
 from postproc.collision.model import GROUPS, Capsules, CollisionModel
 from postproc.collision.query import capsule_clearance, capsule_ends
 from postproc.robot import kinematics as K
+from postproc.threads import configured_threads
 
 Array = NDArray[np.float64]
 MAX_SAMPLES = 200_000  # per call: a move that would need more is refused (ValueError)
@@ -38,6 +40,7 @@ MAX_HALVINGS = 40  # of a piece in ``_refine``: far more than any finite motion 
 #: rad: ``pose_table`` serves a pose from the table of one whose axis values round to the same
 #: multiples of this (each capsule's clearance lowered by the most it can move over that much)
 POSE_QUANTUM = 1e-9
+PARALLEL_ROWS = 2000  # poses per worker thread at least (``capsule_table``)
 POSE_MEMO_ROWS = 500_000  # poses kept per model by ``pose_table`` (about 10 MB with 16 capsules)
 
 
@@ -297,7 +300,30 @@ def capsule_table(
 ) -> tuple[Array, NDArray[np.int16]]:
     """Clearance of each capsule ``caps`` (``all_capsules``) for joint values ``q (n, 6)`` ->
     ``(lower bounds (n, K) m, nearest obstacle (n, K))``, resolved below ``exact_below``; ``mask
-    (n, K)``: only those (the others +inf, −1)."""
+    (n, K)``: only those (the others +inf, −1). Large tables are split by rows over the worker
+    threads (``configured_threads``; the rows are independent, the result the same)."""
+    n = q.shape[0]
+    workers = min(configured_threads(), n // PARALLEL_ROWS)
+    if workers > 1:
+        cut = np.linspace(0, n, workers + 1).astype(np.int64).tolist()
+
+        def part(i: int) -> tuple[Array, NDArray[np.int16]]:
+            a, b = cut[i], cut[i + 1]
+            return _capsule_table(model, q[a:b], caps, exact_below, None if mask is None else mask[a:b])
+
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            parts = list(pool.map(part, range(workers)))
+        return np.concatenate([x[0] for x in parts]), np.concatenate([x[1] for x in parts])
+    return _capsule_table(model, q, caps, exact_below, mask)
+
+
+def _capsule_table(
+    model: CollisionModel,
+    q: Array,
+    caps: Capsules,
+    exact_below: float,
+    mask: NDArray[np.bool_] | None = None,
+) -> tuple[Array, NDArray[np.int16]]:
     n, K = q.shape[0], len(caps)
     lo = np.full((n, K), np.inf)
     ob = np.full((n, K), -1, np.int16)
