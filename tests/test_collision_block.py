@@ -80,3 +80,30 @@ def test_block_query_never_frees_what_a_candidate_query_finds_in_contact(name: s
             a, b = Fr[:3, :3] @ grp.a[c] + Fr[:3, 3], Fr[:3, :3] @ grp.b[c] + Fr[:3, 3]
             dmin = min(dmin, capsule_distance(a, b, float(grp.radius[c]), box(2 * env.box_half[0]), T))
         assert dmin - env.margin[0] <= 1e-9, (k, part, dmin)
+
+
+@pytest.mark.filterwarnings("ignore:.*not verified:postproc.errors.PostprocWarning")
+def test_deciding_with_a_near_band_marks_only_what_is_unproven_clear_or_proven_within_it(
+    tmp_path: Path,
+) -> None:
+    """The search's marking asks ``check_block(..., decide=True)`` at its room and does not refine a
+    candidate that an upper bound puts within a near band (``near_below``): what it answers within
+    the room and refining would not is within the band by the resolved per-candidate query, and
+    nothing that query puts beyond the band (by more than the field's error) is answered within."""
+    cell = _cell("kr500_r2800_2", tmp_path)
+    model = prepare(cell, coarse_band=0.6)
+    q, check = _block(cell, 10, 72, seed=4)
+    room, near = 0.004, 0.008
+    plain = check_block(model, q, check, exact_below=room, decide=True)
+    banded = check_block(model, q, check, exact_below=room, decide=True, near_below=near)
+    hit_plain = (plain.clearance <= room) & check
+    hit_band = (banded.clearance <= room) & check
+    assert 0.05 < hit_plain[check].mean() < 0.95, "a real mix"
+    resolved = np.full(check.shape, np.inf)
+    resolved[check] = check_joints(model, np.moveaxis(q, 1, -1)[check], exact_below=0.2).clearance
+    extra = hit_band & ~hit_plain
+    assert np.all(resolved[extra] <= near), "an extra answer is within the near band"
+    f = model.env.fields[0]
+    err = 2 * f.delta + 0.87 * f.h  # how far below the truth a resolved lower bound may be
+    assert not np.any(hit_band & (resolved > room + err)), "nothing clear beyond it is answered within"
+    assert hit_band.sum() >= 0.99 * hit_plain.sum()

@@ -64,6 +64,7 @@ def _coherent(
     need: NDArray[np.bool_],
     exact_below: float,
     decide: bool = False,
+    near_below: float | None = None,
 ) -> tuple[Array, NDArray[np.int16], NDArray[np.int16]]:
     """A group of capsules over rows of the γ grid: ``q (G, M, 6)`` the joint values that place
     them, ``need (G, M)`` which to answer. The capsules are placed everywhere (cheap); every
@@ -77,7 +78,7 @@ def _coherent(
     K = len(caps)
     # an upper bound at or below the threshold decides too (``decide``, or 0 deciding collision)
     decisive = decide or exact_below <= 0
-    contact = exact_below if decide else 0.0
+    contact = (exact_below if near_below is None else max(near_below, exact_below)) if decide else 0.0
     clear = np.full((G, M), np.inf)
     part = np.full((G, M), -1, np.int16)
     obst = np.full((G, M), -1, np.int16)
@@ -164,7 +165,12 @@ def _coherent(
 
 
 def check_block(
-    model: CollisionModel, q: Array, check: NDArray[np.bool_], exact_below: float = 0.0, decide: bool = False
+    model: CollisionModel,
+    q: Array,
+    check: NDArray[np.bool_],
+    exact_below: float = 0.0,
+    decide: bool = False,
+    near_below: float | None = None,
 ) -> Clearance:
     """The optimiser's block: ``q (8, 6, P, M)`` controller values of the 8 IK branches at P points ×
     M γ (a periodic grid over [−π, π); branch order ``kinematics.BRANCH_LABELS``: branches 2a and
@@ -178,7 +184,12 @@ def check_block(
     needs (a reason code). ``decide``: only the decision at ``exact_below`` is wanted (a candidate
     is answered as soon as a bound puts it above, or an upper bound at or below it, and the arm is
     not checked where the tool or the flange is already at or below it; a clearance at or below
-    ``exact_below`` is then a lower bound, not resolved, and names the first group found there)."""
+    ``exact_below`` is then a lower bound, not resolved, and names the first group found there).
+    ``near_below`` (deciding, at least ``exact_below``): a candidate whose upper bound (its own,
+    or an evaluated neighbour's worsened by the move) is at or below this is answered without
+    refining it further, with its lower bound as it stands; a candidate answered at or below
+    ``exact_below`` is then either not proven clear of it or proven within ``near_below`` (the
+    default, ``exact_below``: proven within that)."""
     nb, _, P, M = q.shape
     chk = np.asarray(check, dtype=bool) & np.isfinite(q).all(axis=1)
     shape = (nb, P, M)
@@ -198,7 +209,7 @@ def check_block(
     pm_any: NDArray[np.bool_] = np.asarray(chk.any(axis=0))  # (P, M)
     first = np.argmax(chk, axis=0)  # (P, M) a branch that is checked there
     q_pm = np.take_along_axis(qq, first[None, :, :, None], axis=0)[0]  # (P, M, 6)
-    c, p_, o = _coherent(model, groups["flange"], q_pm, pm_any, exact_below, decide)
+    c, p_, o = _coherent(model, groups["flange"], q_pm, pm_any, exact_below, decide, near_below)
     flange = (c[pi, mi], p_[pi, mi], o[pi, mi])
     # the tool axis is the same for every γ of a point
     axis: tuple[Array, NDArray[np.int16], NDArray[np.int16]] | None = None
@@ -219,7 +230,8 @@ def check_block(
         rest[bi[near], pi[near], mi[near]] = False
     arm_need = rest.reshape(nb // 2, 2, P, M).any(axis=1)  # (4, P, M)
     c, p_, o = _coherent(
-        model, groups["arm"], q_arm.reshape(-1, M, 6), arm_need.reshape(-1, M), exact_below, decide
+        model, groups["arm"], q_arm.reshape(-1, M, 6), arm_need.reshape(-1, M), exact_below, decide,
+        near_below,
     )
     rows = (bi // 2) * P + pi
     items.append((c[rows, mi], p_[rows, mi], o[rows, mi]))
@@ -228,7 +240,9 @@ def check_block(
         items.append(axis)
     if len(groups["branch"]):
         qb = qq.reshape(-1, M, 6)
-        c, p_, o = _coherent(model, groups["branch"], qb, rest.reshape(-1, M), exact_below, decide)
+        c, p_, o = _coherent(
+            model, groups["branch"], qb, rest.reshape(-1, M), exact_below, decide, near_below
+        )
         rows = bi * P + pi
         items.append((c[rows, mi], p_[rows, mi], o[rows, mi]))
     cs = np.stack([it[0] for it in items])  # (G, n)
