@@ -71,7 +71,11 @@ WINDOW = 12  # γ values checked on each side of a colliding choice per step
 FULL_AFTER = 6  # from this round on, colliding points are checked at every γ and branch
 MAX_ROUNDS = 12
 DROP_ROUNDS = 2  # as ``safe.SMALL_ROUNDS``: the safe-motion stage's rounds that drop small turns
-POINT_CHUNK = 256  # CL points per block query (bounds the joint values held at once)
+POINT_CHUNK = 256  # CL points per batch of marks (``_forbid_cells``: 8 × M bytes each)
+#: (CL point, γ) cells per block query: bounds the joint values and capsule ends held at once
+#: (about 2 kB a cell with the arm's capsules), large enough that numpy's work per call outweighs
+#: its overhead (on the 20k bench's first round 20 % less time than at 6 400)
+CELL_CHUNK = 1 << 15
 #: clearances of the plan's poses are resolved up to this (m), so that most moves between clear
 #: poses are proven clear by their ends alone (``find``)
 POSE_EXACT = CAPSULE_RESOLVE  # the sweeps' resolution: their tables of these poses are shared
@@ -533,7 +537,7 @@ def _check_rows(
     st = store
     names_p, names_o = model.part_names, model.env.names
     threads = max(1, int(problem.threads))
-    size = max(16, min(POINT_CHUNK, -(-P // threads)))  # every worker gets a chunk of a small call too
+    size = max(1, CELL_CHUNK // W)  # not by the thread count: the chunks' rows shape the bounds
 
     def query(lo: int) -> tuple[int, int, NDArray[np.bool_], NDArray[np.int16], NDArray[np.int16]]:
         hi = min(P, lo + size)
