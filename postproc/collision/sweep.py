@@ -41,7 +41,7 @@ MAX_HALVINGS = 40  # of a piece in ``_refine``: far more than any finite motion 
 #: multiples of this (each capsule's clearance lowered by the most it can move over that much)
 POSE_QUANTUM = 1e-9
 PARALLEL_ROWS = 2000  # poses per worker thread at least (``capsule_table``)
-POSE_MEMO_ROWS = 500_000  # poses kept per model by ``pose_table`` (about 10 MB with 16 capsules)
+POSE_MEMO_ROWS = 200_000  # poses kept per model by ``pose_table`` (10 bytes a capsule: 32 MB at 16)
 
 
 @dataclass(frozen=True)
@@ -370,7 +370,15 @@ def _memo(model: CollisionModel) -> _PoseMemo:
             del _MEMOS[k]
         memo = _PoseMemo()
         _MEMOS[id(model)] = (weakref.ref(model), memo)
+        weakref.finalize(model, _drop_memo, id(model))  # its tables go with the model
         return memo
+
+
+def _drop_memo(key: int) -> None:
+    with _MEMOS_LOCK:
+        hit = _MEMOS.get(key)
+        if hit is not None and hit[0]() is None:
+            del _MEMOS[key]
 
 
 def pose_table(model: CollisionModel, q: Array, exact_below: float) -> tuple[Array, NDArray[np.int16]]:
