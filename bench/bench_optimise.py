@@ -10,6 +10,9 @@
                                               # 20k case also once with 1 thread)
     python bench/bench_optimise.py --quick    # smaller sizes, for a smoke test
     python bench/bench_optimise.py --headline # κ of the plan and the baselines on the 5-axis sample
+    python bench/bench_optimise.py --modes 100000 [--pairs 2]
+                                              # this tree with the candidates kept whole against
+                                              # the same run forced into windows, alternating
     python bench/bench_optimise.py --scale 20000,100000,1000000 --baseline ../base [--budget-gib 2]
                                               # wall time and peak RSS of optimise per size, each
                                               # size in its own subprocess, this tree against the
@@ -200,7 +203,7 @@ def timed_optimise(tp: ToolPath, cell: Cell) -> tuple[Plan, float, float, float]
     return plan, dt, cpu, marks.get("evaluate", t0) - t0
 
 
-def memory_child(n: int, budget_gib: float = 0.0) -> None:
+def memory_child(n: int, budget_gib: float = 0.0, force_windowed: bool = False) -> None:
     """``optimise`` on ``make_path(n)``; prints one JSON line: seconds, peak RSS, κ min (or the
     error when the run is refused). Imports only what every revision of the optimiser has, so
     that the child runs against a previous revision's source tree too (``--baseline``)."""
@@ -210,6 +213,10 @@ def memory_child(n: int, budget_gib: float = 0.0) -> None:
 
     if budget_gib:
         search.memory_limit = lambda: int(budget_gib * 2**30)  # type: ignore[assignment]
+    if force_windowed:  # every run keeps its candidates in windows (``--modes``)
+        from postproc.optimise import store
+
+        store.WHOLE_STORE_BYTES = 0
     cell = make_cell(Path(postproc.__file__).resolve().parents[1])  # the cell file of the tree under test
     tp = make_path(n)
     t0 = time.perf_counter()
@@ -229,7 +236,9 @@ def memory_child(n: int, budget_gib: float = 0.0) -> None:
     )
 
 
-def run_child(n: int, tree: Path | None, budget_gib: float) -> dict[str, object]:
+def run_child(
+    n: int, tree: Path | None, budget_gib: float, force_windowed: bool = False
+) -> dict[str, object]:
     """``memory_child(n)`` in a subprocess, with ``tree``'s ``postproc`` first on the path."""
     env = dict(os.environ)
     if tree is not None:
@@ -237,6 +246,8 @@ def run_child(n: int, tree: Path | None, budget_gib: float) -> dict[str, object]
     cmd = [sys.executable, __file__, "--memory-child", str(n)]
     if budget_gib:
         cmd += ["--budget-gib", str(budget_gib)]
+    if force_windowed:
+        cmd += ["--force-windowed"]
     out = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
     result: dict[str, object] = json.loads(out.stdout.strip().splitlines()[-1])
     return result
@@ -267,6 +278,23 @@ def scale(sizes: list[int], baseline: Path | None, budget_gib: float) -> None:
         if b is not None and "refused" not in a and "refused" not in b:
             print(f"{n:>8} points  this / baseline: time {float(a['seconds']) / float(b['seconds']):.3f}, "
                   f"peak RSS {float(a['peak_rss_mib']) / float(b['peak_rss_mib']):.3f}")
+    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+
+
+def modes(n: int, pairs: int) -> None:
+    """This tree's ``optimise`` of ``n`` points with its candidates kept whole and forced into
+    windows (``evaluate.WindowedStore``), alternating, ``pairs`` times: the windowed mode's cost."""
+    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores")
+    ratios = []
+    for k in range(pairs):
+        res: dict[str, dict[str, object]] = {}
+        for name in ("whole", "windowed") if k % 2 == 0 else ("windowed", "whole"):
+            res[name] = r = run_child(n, ROOT, 0.0, force_windowed=name == "windowed")
+            print(f"{n:>8} points  {name:8s}  {r['seconds']:7.1f} s  peak RSS {r['peak_rss_mib']:6.0f} MiB"
+                  f"  γ {r.get('gamma_sha', '')}  stage seconds: {r.get('stages')}")
+        ratios.append(float(res["windowed"]["seconds"]) / float(res["whole"]["seconds"]))
+        print(f"{n:>8} points  windowed / whole: time {ratios[-1]:.3f}, peak RSS "
+              f"{float(res['windowed']['peak_rss_mib']) / float(res['whole']['peak_rss_mib']):.3f}")
     print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
@@ -314,6 +342,10 @@ def main() -> None:
     ap.add_argument("--scale", default="", help="comma-separated path sizes: time and peak RSS of each")
     ap.add_argument("--baseline", type=Path, default=None, help="a source tree to compare with (--scale)")
     ap.add_argument("--budget-gib", type=float, default=0.0, help="the run's memory budget (--scale)")
+    ap.add_argument("--modes", type=int, default=0,
+                    help="points: this tree with the store whole against forced windows, alternating")
+    ap.add_argument("--pairs", type=int, default=2, help="pairs of runs (--modes)")
+    ap.add_argument("--force-windowed", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.headline:
         headline(
@@ -339,7 +371,10 @@ def main() -> None:
         search.THREADS = args.threads
         os.environ["POSTPROC_THREADS"] = str(args.threads)  # for the memory subprocess
     if args.memory_child:
-        memory_child(args.memory_child, args.budget_gib)
+        memory_child(args.memory_child, args.budget_gib, args.force_windowed)
+        return
+    if args.modes:
+        modes(args.modes, args.pairs)
         return
     if args.scale:
         scale([int(x) for x in args.scale.split(",")], args.baseline, args.budget_gib)

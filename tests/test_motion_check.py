@@ -221,3 +221,59 @@ def test_the_linear_moves_checked_in_small_chunks_give_the_same_result(
     assert whole.reasons == chunked.reasons and whole.samples == chunked.samples
     np.testing.assert_array_equal(whole.deviation, chunked.deviation)
     np.testing.assert_array_equal(whole.clearance, chunked.clearance)
+
+
+@pytest.fixture(scope="module")
+def ops_plan() -> Plan:  # three operations and a tool change: transitions inside the program
+    return optimise(read_toolpath(ROOT / "samples" / "nx_3plus2.cls"), _cell())
+
+
+@pytest.mark.parametrize("which", ["all", "one"])
+def test_the_added_moves_checked_on_their_own_table_give_the_figures_of_the_whole_table(
+    ops_plan: Plan, monkeypatch: pytest.MonkeyPatch, which: str
+) -> None:
+    """The planner's rounds check the added moves only, on a table of the transitions and their
+    neighbours (``moves_around``, bounded by the transitions, not the path): every checked move
+    must get the figures, the findings and the messages it gets on the whole program's table,
+    also where a move after a transition is refused."""
+    trans = [t for t in ops_plan.transitions if 0 < t.before < len(ops_plan)]
+    assert len(trans) >= 2
+    # a joint move of a transition beyond the axis ranges, and the linear move after one arriving
+    # with other axis values than the plan's
+    t = trans[1]
+    k = next(i for i, m in enumerate(t.moves) if m.joint)
+    q = t.moves[k].q.copy()
+    q[0] = ops_plan.cell.robot.q_max[0] + 0.5
+    moves = tuple(dataclasses.replace(m, q=q) if i == k else m for i, m in enumerate(t.moves))
+    j = trans[0].before
+    qs = ops_plan.q.copy()
+    qs[j, 5] += 2 * np.pi
+    bad = dataclasses.replace(
+        ops_plan, q=qs,
+        transitions=tuple(dataclasses.replace(x, moves=moves) if x is t else x for x in ops_plan.transitions),
+    )
+    befores = None if which == "all" else {j, t.before}
+    small = C.check(bad, added_only=True, befores=befores)
+    assert len(small.moves) < len(C.moves(bad)) // 2
+    monkeypatch.setattr(C, "moves_around", lambda plan, befores=None: C.moves(plan))
+    whole = C.check(bad, added_only=True, befores=befores)
+
+    def keyed(res: C.MotionCheck) -> dict[tuple[int, int, int], tuple[object, ...]]:
+        mv = res.moves
+
+        def num(x: float) -> float | None:  # NaN (not measured) compares equal to NaN here
+            return None if np.isnan(x) else float(x)
+
+        return {
+            (int(mv.transition[k]), int(mv.step[k]), int(mv.cl[k])): (
+                num(res.deviation[k]), num(res.clearance[k]), float(res.tolerance[k]), res.reason_of(k),
+            )
+            for k in range(len(mv))
+            if np.isfinite(res.deviation[k]) or np.isfinite(res.clearance[k]) or k in res.reasons
+        }
+
+    got, want = keyed(small), keyed(whole)
+    assert want and got == want
+    assert not whole.ok and small.violations == whole.violations and small.samples == whole.samples
+    assert any(int(small.moves.cl[i]) == j for i in small.flagged)
+    assert any(int(small.moves.transition[i]) == ops_plan.transitions.index(t) for i in small.flagged)

@@ -25,6 +25,7 @@ says what fails; a run refuses the program (``UnsafeMotionError``) when it is no
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -305,6 +306,54 @@ def moves(plan: Plan) -> MoveTable:
     )
 
 
+def moves_around(plan: Plan, befores: set[int] | None = None) -> MoveTable:
+    """The ``moves`` of ``plan``'s transitions (those placed before the CL motions ``befores``;
+    None: all) with the CL motion before and after each, in execution order, and nothing else:
+    the table of a check of the added moves only (``check(added_only=True)``), a few rows per
+    transition instead of one per CL motion. Its rows are those of ``moves(plan)`` (the same
+    values and indices: ``cl``, ``point`` and ``transition`` name the plan's own) where they
+    are checked — a transition's moves and the move after it; the CL motion before a transition
+    only gives the first move's start."""
+    tp = plan.toolpath
+    n = len(tp)
+    trans = plan.transitions
+    kept = [ti for ti, t in enumerate(trans) if befores is None or t.before in befores]
+    pts = {0} if befores is None and n else set()  # the first motion (checked when a joint move)
+    for ti in kept:
+        b = trans[ti].before
+        pts.update(j for j in (b - 1, b) if 0 <= j < n)
+    J = np.array(sorted(pts), dtype=np.int64)
+    sub_tp = dataclasses.replace(
+        tp, xyz=tp.xyz[J], axis=tp.axis[J], line=tp.line[J], kind=tp.kind[J], feed=tp.feed[J],
+        op=tp.op[J], events=(), stop=tp.stop[J], dwell=tp.dwell[J],
+    )
+    # positions in the part: a transition before CL motion b comes before its index in J (b is in
+    # J, b - 1 right before it: the same neighbours as in the whole program)
+    sub_trans = tuple(
+        dataclasses.replace(trans[ti], before=int(np.searchsorted(J, trans[ti].before))) for ti in kept
+    )
+    sub = dataclasses.replace(
+        plan, toolpath=sub_tp, gamma=plan.gamma[J], q=plan.q[J], kappa=plan.kappa[J],
+        deflection=plan.deflection[J], branch=plan.branch[J], segment=plan.segment[J],
+        mcs_R_tcp=plan.mcs_R_tcp[J], x_ref=plan.x_ref[J], joint_move=plan.joint_moves()[J],
+        transitions=sub_trans, baselines={},
+    )
+    mv = moves(sub)
+    cl = np.where(mv.cl >= 0, J[np.maximum(mv.cl, 0)], -1)
+    tr = np.where(mv.transition >= 0, np.asarray(kept, dtype=np.int64)[np.maximum(mv.transition, 0)], -1)
+    point = J[mv.point] if J.size else mv.point
+    # blended as in the whole program: a linear CL motion followed by the next CL motion, linear
+    blended = np.zeros(len(mv), dtype=bool)
+    if plan.cell.approximation_mm > 0 and J.size:
+        jm = plan.joint_moves()
+        after = np.zeros(n + 1, dtype=bool)  # a transition before CL motion j
+        after[[t.before for t in trans]] = True
+        j = np.maximum(cl, 0)
+        nxt = np.minimum(j + 1, n - 1)
+        blended = (cl >= 0) & ~mv.joint & (j + 1 < n) & ~after[j + 1] & ~jm[nxt]
+    return dataclasses.replace(mv, cl=cl, point=point, transition=tr, blended=blended)
+
+
 # ----------------------------------------------------------------------------------------------
 # The checks
 # ----------------------------------------------------------------------------------------------
@@ -336,14 +385,16 @@ def check(
     """Simulate ``plan``'s program (module docstring); never raises for what it finds.
     ``added_only``: only the moves of the transitions and the CL motion after each (for the
     planner's rounds, in which only those change), and of those only the transitions placed
-    before the CL motions ``befores`` if given; the other moves get NaN figures. ``collisions``:
+    before the CL motions ``befores`` if given (the result's table holds those and their
+    neighbours only: ``moves_around``; its other rows get NaN figures). ``collisions``:
     also sweep every checked move against the cell's objects (``postproc.collision``; a no-op for
     a cell without obstacles)."""
     cell = plan.cell
     robot = cell.robot
     spec = cell.clearance
     ko = keepout or plan.keepout or K.resolve(spec, plan.toolpath)
-    mv = moves(plan)
+    # the added moves only: a table of the transitions and their neighbours, not of the program
+    mv = moves_around(plan, befores) if added_only else moves(plan)
     chosen = np.ones(len(mv), dtype=bool)
     if added_only:
         chosen = mv.cl < 0
@@ -352,7 +403,8 @@ def check(
                            for t in mv.transition.tolist()], dtype=bool)
             chosen &= at
         chosen[1:] |= chosen[:-1].copy()  # the move after an added one starts where it ended
-        chosen[0] |= bool(mv.joint[0]) and befores is None
+        if len(mv):
+            chosen[0] |= bool(mv.joint[0]) and befores is None
     n_mv = len(mv)
     deviation = np.full(n_mv, np.nan)
     clearance = np.full(n_mv, np.nan)

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from postproc.errors import InfeasiblePoint, ResourceError, UnreachableError
-from postproc.optimise import dp, failure, maps, turns
+from postproc.optimise import dp, failure, heap, maps, turns
 from postproc.optimise.problem import Problem, Progress, Timings, report, segment_message
 from postproc.optimise.store import CandidateStore, merged_run_bytes
 
@@ -185,6 +185,9 @@ def choose(
                 todo.append((si, b))
                 data.append((w.kappa(b, a, z), w.masks(b, a, z)))
                 cells += size
+            if problem.windowed:
+                del w
+                heap.release()  # the segment's window, freed: its pages back to the system
         if todo:
             flush()
         results = [new[job] if job in new else memo[(*segs[job[0]], job[1])] for job in uniq_jobs]

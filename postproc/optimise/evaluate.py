@@ -42,8 +42,9 @@ class BlockOutcome:
     timing: dict[str, float]
 
 
-def evaluate_block(problem: Problem, lo: int, hi: int) -> BlockOutcome:
-    """One block of points, with the point before it (if in the same segment) for the masks."""
+def evaluate_block(problem: Problem, lo: int, hi: int, arm: int | None = None) -> BlockOutcome:
+    """One block of points, with the point before it (if in the same segment) for the masks;
+    ``arm``: only that arm solution's two branches (the others read as unreachable)."""
     timing: dict[str, float] = {}
     ext = lo > 0 and problem.seg[lo] == problem.seg[lo - 1]
     start = lo - 1 if ext else lo
@@ -51,7 +52,7 @@ def evaluate_block(problem: Problem, lo: int, hi: int) -> BlockOutcome:
     # compared modulo 2π (wide): one mask per arm solution then (the store shares it), and the
     # twins' joint values are not needed (masks and the store's cache use the even branch).
     share = problem.share_masks
-    res = problem.evaluate_block(start, hi, timing=timing)
+    res = problem.evaluate_block(start, hi, timing=timing, arm=arm)
     t0 = time.perf_counter()
     off = lo - start
     q = res.q  # (8, 6, P(+1), M)
@@ -175,20 +176,24 @@ class WindowedStore(CandidateStore):
 
     # -- windows ------------------------------------------------------------------------------
     def window(
-        self, lo: int, hi: int, q_arm: int | None = None, keep: bool = True
+        self, lo: int, hi: int, q_arm: int | None = None, keep: bool = True, arm_only: bool = False
     ) -> tuple[int, CandidateStore]:
         """``(first point, store)`` of a window that holds points lo..hi: a cached one, or lo..hi
         evaluated now (with the joint values of arm ``q_arm`` in its ``q_cache`` while they fit
-        ``store.Q_CACHE_BYTES``; kept in the cache unless ``keep`` is False: read once)."""
+        ``store.Q_CACHE_BYTES``; kept in the cache unless ``keep`` is False: read once).
+        ``arm_only``: only arm ``q_arm``'s two branches are read (the last pass): only they are
+        evaluated, the window is not cached, and the other branches read as unreachable."""
         with self._lock:
             for (wlo, whi), w in self._windows.items():
                 if wlo <= lo and hi <= whi:
                     self._windows.move_to_end((wlo, whi))
                     return wlo, w
         p = self._problem
+        arm = q_arm if arm_only else None
+        keep = keep and arm is None
         w = CandidateStore(hi - lo, self.M, self.mask_dtype, p.share_masks)
         for blo in range(lo, hi, p.block):
-            out = evaluate_block(p, blo, min(hi, blo + p.block))
+            out = evaluate_block(p, blo, min(hi, blo + p.block), arm=arm)
             res = out.result
             q = {q_arm: out.q32[q_arm]} if q_arm in out.q32 else None
             w.put(blo - lo, out.hi - lo, res.reason, res.arm_kappa, out.masks, q, out.feasible)
@@ -200,9 +205,10 @@ class WindowedStore(CandidateStore):
                 a, z = max(lo, elo), min(hi, ehi)
                 if a < z:
                     w.set_masks(b, a - lo, z - lo, values[a - elo : z - elo])
-            feas = (w.reason == Reason.FEASIBLE).any(axis=2)  # (8, L)
-            self._live[lo:hi] = np.packbits(feas, axis=0, bitorder="little")[0]
-            self._seen[lo:hi] = True
+            if arm is None:  # the live branches of these points (not known from one arm)
+                feas = (w.reason == Reason.FEASIBLE).any(axis=2)  # (8, L)
+                self._live[lo:hi] = np.packbits(feas, axis=0, bitorder="little")[0]
+                self._seen[lo:hi] = True
             if not keep:
                 return lo, w
             self._windows[lo, hi] = w

@@ -244,16 +244,19 @@ def evaluate_block(
     u_coeffs: F64 | None = None,
     branches: NDArray[np.bool_] | None = None,
     timing: dict[str, float] | None = None,
+    arm: int | None = None,
 ) -> BlockResult:
     """All candidates of a block: ``coeffs (P, 12, 3)`` (``linear_pose_coeffs``), ``cos_sin (3, M)``
     rows (1, cos γ, sin γ), ``p_tcp, tool_z (P, 3)`` base, ``u_coeffs (P, 3, 3)`` the index vector
     in (1, cos γ, sin γ) (directional / force indices; for normal / feed constant in γ), and
-    ``branches (8,)`` which branches to evaluate (others: Reason.UNREACHABLE).  ``timing`` accumulates
-    seconds per stage ("ik", "jacobian", "index")."""
+    ``branches (8,)`` which branches to evaluate (others: Reason.UNREACHABLE), ``arm`` (0..3) only
+    that arm solution's two branches (``ik_block``: the others are not computed; their values are
+    those of an unreachable pose).  ``timing`` accumulates seconds per stage ("ik", "jacobian",
+    "index")."""
     t0 = time.perf_counter()
     P, M = coeffs.shape[0], cos_sin.shape[1]
     E = np.einsum("pkc,cm->kpm", coeffs, cos_sin, order="C")  # (12, P, M)
-    q, reason = ik_block(kp, E)
+    q, reason = ik_block(kp, E, arm=arm)
     if branches is not None:
         reason[~branches] = Reason.UNREACHABLE
     t0 = _tick(timing, "ik", t0)

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from postproc.optimise import baselines as base_mod
-from postproc.optimise import maps
+from postproc.optimise import heap, maps
 from postproc.optimise.choose import Choice, FinalPaths
 from postproc.optimise.plan import Baseline, GammaMap, Reason
 from postproc.optimise.problem import Problem, Progress, Timings, report
@@ -76,7 +76,8 @@ def last_pass(
         # a segment sharing its first point with the one before (a reconfiguration point) starts
         # there in its departure state: the rows keep the arrival of the segment before
         a = lo + int(si > 0 and lo < segs[si - 1][1])
-        off, w = store.window(lo, hi, q_arm=b // 2, keep=False)  # read once: not cached
+        # read once (not cached), and only the plan's arm: a windowed store evaluates that alone
+        off, w = store.window(lo, hi, q_arm=b // 2, keep=False, arm_only=True)
         got = base_mod.segment_paths(problem, w, off, b, lo, hi)
         kap = w.kappa(b, a - off, hi - off)  # (L, M), NaN where infeasible
         rea = w.reasons(a - off, hi - off)[b]
@@ -90,6 +91,8 @@ def last_pass(
                 paths[name][seg.a : seg.hi] = pth[o:]
             report(progress, "baselines", done + 1, len(segs))
             yield seg.a, seg.kappa, seg.reason
+            if problem.windowed:
+                heap.release()  # the segment's window, freed: its pages back to the system
 
     with ThreadPoolExecutor(max_workers=problem.threads) as pool:
         gmap = maps.map_of_chunks(n, M, chunks(pool))

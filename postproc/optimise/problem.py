@@ -147,12 +147,15 @@ class Problem:
         hi: int,
         branches: NDArray[np.bool_] | None = None,
         timing: dict[str, float] | None = None,
+        arm: int | None = None,
     ) -> kernel.BlockResult:
-        """The kernel (IK, Jacobian, index) on every γ of points lo..hi (docs/method.md §5.2)."""
+        """The kernel (IK, Jacobian, index) on every γ of points lo..hi (docs/method.md §5.2);
+        ``arm``: only that arm solution's two branches (``kernel.evaluate_block``)."""
         coeffs = kernel.linear_pose_coeffs(self.R0[lo:hi], self.p[lo:hi], self.tcp_T_flange)
         u = None if self.u is None else self.u[lo:hi]
         return kernel.evaluate_block(
-            self.kp, coeffs, self.cos_sin, self.p[lo:hi], self.R0[lo:hi, :, 2], u, branches, timing=timing
+            self.kp, coeffs, self.cos_sin, self.p[lo:hi], self.R0[lo:hi, :, 2], u, branches, timing=timing,
+            arm=arm,
         )
 
     def evaluate_points(

@@ -141,7 +141,9 @@ def plan_motion(
     assert final is not None
     return SafeMotion(
         plan=plan,
-        choice=choice,
+        # the branch per segment only: the programmes' paths and reachable γ (bits per point, γ
+        # and solved branch) are not held through the last stage (``final`` has the plan's)
+        choice=dataclasses.replace(choice, paths={}, reach={}),
         rows=rows,
         final=final,
         dropped=dropped,

@@ -104,5 +104,6 @@ def optimise(
     evaluate.forbid_unsafe_retracts(problem, store, timings)
     avoided, solved = collide.avoid(problem, store, timings)  # the lazy collision rounds (none: no obstacles)
     motion = safe.plan_motion(problem, store, timings=timings, progress=progress, solved=solved)
+    solved.clear()  # the programmes' results (paths, reachable γ) are not held through the last stage
     plan = safe.finish(problem, store, motion, timings=timings, progress=progress)
     return collide.with_summary(plan, avoided)

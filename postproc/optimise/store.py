@@ -235,12 +235,12 @@ class CandidateStore:
 
     # -- reading ------------------------------------------------------------------------------
     def window(
-        self, lo: int, hi: int, q_arm: int | None = None, keep: bool = True
+        self, lo: int, hi: int, q_arm: int | None = None, keep: bool = True, arm_only: bool = False
     ) -> tuple[int, CandidateStore]:
         """``(first point, store)`` of a store that holds points lo..hi, read with indices less
         that first point: this store itself (a ``WindowedStore`` evaluates a window; ``q_arm``
         asks it to keep that arm's joint values in the window's ``q_cache``, ``keep`` False:
-        not cached, read once)."""
+        not cached, read once; ``arm_only``: only arm ``q_arm``'s branches are read)."""
         return 0, self
 
     def reasons(self, lo: int, hi: int) -> NDArray[np.uint8]:
