@@ -142,6 +142,8 @@ def choose(
             todo.clear()
             data.clear()
             cells = 0
+            if problem.windowed:
+                heap.release()  # the batch's arrays, freed
 
         for si in part:
             lo, hi = segs[si]

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from postproc.optimise import dp, kernel, transitions
+from postproc.optimise import dp, heap, kernel, transitions
 from postproc.optimise import store as store_mod
 from postproc.optimise.plan import Reason
 from postproc.optimise.problem import Problem, Progress, Timings, report
@@ -275,7 +275,8 @@ def evaluate_windowed(
 ) -> WindowedStore:
     """A ``WindowedStore`` with its κ sample (every ``n // 2000``-th point through the kernel, in
     blocks): the candidates themselves are evaluated when a later stage reads them, window by
-    window."""
+    window. Freed windows go back to the system (``heap``)."""
+    heap.map_large_blocks()
     store = WindowedStore(problem)
     pts = store.sample_points()
     blocks = [pts[i : i + problem.block] for i in range(0, pts.size, problem.block)]

@@ -4,38 +4,57 @@ A windowed run (``evaluate.WindowedStore``) allocates and frees a segment's cand
 MB) once per segment, on worker threads. glibc's allocator keeps freed blocks in its per-thread
 heaps (and, after such a block is freed, serves blocks up to its size from the heaps rather
 than from fresh pages): the process's resident memory then grows with what was freed, not
-with what is live, and on a long path that is hundreds of MB above the estimate. ``release()``
-returns the free pages of every heap to the system (``malloc_trim``); the stages call it after
-each segment they read. Where the C library has no ``malloc_trim`` (not glibc) it does nothing.
+with what is live, and on a long path that is hundreds of MB above the estimate. A windowed
+run therefore calls ``map_large_blocks()`` once: blocks of ``MMAP_BYTES`` or more get pages of
+their own, given back when freed (``mallopt(M_MMAP_THRESHOLD)``, which also stops the threshold
+from rising; the setting stays for the process: it changes where memory comes from, never a
+result), and ``release()`` after each segment it reads returns the free pages of every heap
+(``malloc_trim``). Measured on the bench path at 100k points windowed under a 2 GiB budget:
+peak RSS 487 MiB with such a threshold against 607-673 MiB without, and at 20k forced windowed
+51-55 s against 60-70 s (fewer pages of freed blocks to find again). A run that keeps its store
+whole does not change the allocator (there it measured slower). Where the C library is not glibc
+both do nothing.
 """
 
 from __future__ import annotations
 
 import ctypes
 import ctypes.util
-from collections.abc import Callable
 
-_trim: Callable[[int], int] | None = None
+#: blocks of at least this many bytes get pages of their own in a windowed run
+MMAP_BYTES = 1 << 20
+_M_MMAP_THRESHOLD = -3  # glibc's mallopt parameter
+
+_libc: ctypes.CDLL | None = None
 _loaded = False
 
 
-def _load() -> Callable[[int], int] | None:
-    global _trim, _loaded
+def _glibc() -> ctypes.CDLL | None:
+    """The C library when it is glibc (it has ``malloc_trim`` and ``mallopt``), else None."""
+    global _libc, _loaded
     if not _loaded:
         _loaded = True
         try:
             libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
-            fn = libc.malloc_trim
+            libc.malloc_trim.argtypes = [ctypes.c_size_t]
+            libc.malloc_trim.restype = ctypes.c_int
+            libc.mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
+            libc.mallopt.restype = ctypes.c_int
         except (OSError, AttributeError):
             return None
-        fn.argtypes = [ctypes.c_size_t]
-        fn.restype = ctypes.c_int
-        _trim = fn
-    return _trim
+        _libc = libc
+    return _libc
+
+
+def map_large_blocks() -> None:
+    """Blocks of ``MMAP_BYTES`` or more from pages of their own, returned when freed (glibc)."""
+    libc = _glibc()
+    if libc is not None:
+        libc.mallopt(_M_MMAP_THRESHOLD, MMAP_BYTES)
 
 
 def release() -> None:
     """Return the allocator's free pages to the operating system (glibc; elsewhere a no-op)."""
-    fn = _load()
-    if fn is not None:
-        fn(0)
+    libc = _glibc()
+    if libc is not None:
+        libc.malloc_trim(0)
