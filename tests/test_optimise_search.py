@@ -472,6 +472,42 @@ def test_a_store_evaluated_window_by_window_gives_the_same_plan(monkeypatch, cas
         np.testing.assert_array_equal(b.gamma, win.baselines[name].gamma)
 
 
+@pytest.mark.parametrize("objective", ["sum", "maxmin"])
+def test_a_budget_below_the_whole_store_runs_in_windows_with_the_same_plan(monkeypatch, objective):
+    """A small path under a budget its whole store does not fit (but one segment does) runs
+    window by window, unrefused, and gives the whole store's plan, map and baselines; the last
+    pass evaluates only the plan's arm there."""
+    from postproc.optimise import evaluate, search, store
+
+    tp = wavy_path(n=90, rapid_every=30)
+    cell = make_cell()
+    whole = optimise(tp, cell, objective=objective)
+    budget = store.BASE_BYTES - (64 << 20)  # the whole store's fixed part alone does not fit
+    monkeypatch.setattr(search, "memory_limit", lambda: budget)
+    arms: list[int | None] = []
+    evaluate_block = evaluate.evaluate_block
+
+    def spied(problem, lo, hi, arm=None):
+        assert problem.windowed and problem.memory_bytes == budget
+        arms.append(arm)
+        return evaluate_block(problem, lo, hi, arm=arm)
+
+    monkeypatch.setattr(evaluate, "evaluate_block", spied)
+    win = optimise(tp, cell, objective=objective)
+    plan_arms = {int(b) // 2 for b in np.unique(win.branch)}
+    assert None in arms and set(arms) - {None} <= plan_arms
+    if objective == "sum":  # (maxmin's final paths leave the segments' windows in the cache)
+        assert set(arms) - {None} == plan_arms
+    for field in ("gamma", "q", "kappa", "branch"):
+        np.testing.assert_array_equal(getattr(whole, field), getattr(win, field))
+    np.testing.assert_array_equal(whole.gamma_map.kappa, win.gamma_map.kappa)
+    np.testing.assert_array_equal(whole.gamma_map.reason, win.gamma_map.reason)
+    assert whole.warnings == win.warnings
+    for name, b in whole.baselines.items():
+        np.testing.assert_array_equal(b.q, win.baselines[name].q)
+        np.testing.assert_array_equal(b.kappa, win.baselines[name].kappa)
+
+
 def test_an_unreachable_path_is_reported_the_same_from_a_windowed_store(monkeypatch):
     bw = np.eye(4)
     bw[:3, 3] = [4.5, 0.0, 0.3]

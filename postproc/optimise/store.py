@@ -31,9 +31,9 @@ OTHER_BYTES_PER_CELL = 11
 MAP_BYTES_PER_CELL = 5
 #: Bytes per CL point of the whole-path arrays of any run (the problem's frames and limits, the
 #: plan, its rows and baselines, the motion checker's move table; measured, see WINDOWED below).
-#: At 1 000 000 points at 1° the run peaked at 1941 MiB where the estimate says 1.62 GiB: the
-#: value is not raised to match, because the merged-segment check (``choose``) then refuses that
-#: run under a 2 GiB budget (docs/method.md §5.5).
+#: Measured (``bench_optimise.py --scale 1000000 --budget-gib 2``, the bench path at 1°): peak RSS
+#: 1347 MiB at 1 000 000 points where the estimate says 1.62 GiB, 430 MiB at 100 000 where it says
+#: 648 MiB: the estimate is above the run at both (it assumes every arm alive).
 POINT_BYTES = 700
 #: Fixed memory of a run besides the per-point arrays (interpreter, libraries, caches, blocks).
 BASE_BYTES = (400 << 20) + Q_CACHE_BYTES
