@@ -9,11 +9,11 @@ run therefore calls ``map_large_blocks()`` once: blocks of ``MMAP_BYTES`` or mor
 their own, given back when freed (``mallopt(M_MMAP_THRESHOLD)``, which also stops the threshold
 from rising; the setting stays for the process: it changes where memory comes from, never a
 result), and ``release()`` after each segment it reads returns the free pages of every heap
-(``malloc_trim``). Measured on the bench path at 100k points windowed under a 2 GiB budget:
-peak RSS 487 MiB with such a threshold against 607-673 MiB without, and at 20k forced windowed
-51-55 s against 60-70 s (fewer pages of freed blocks to find again). A run that keeps its store
-whole does not change the allocator (there it measured slower). Where the C library is not glibc
-both do nothing.
+(``malloc_trim``). Measured on the bench path windowed under a 2 GiB budget: peak RSS 430 MiB at
+100k points against 607-673 MiB before, 1347 against 1983 MiB at 1M (with the rounds' smaller
+move tables); at 20k forced windowed the 1 MiB threshold took 51-55 s against 60-70 s without. A
+run that keeps its store whole does not change the allocator (there the threshold measured
+slower). Where the C library is not glibc both do nothing.
 """
 
 from __future__ import annotations
