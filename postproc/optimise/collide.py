@@ -37,6 +37,7 @@ import dataclasses
 import time
 import weakref
 from collections import Counter
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -46,8 +47,15 @@ from numpy.typing import NDArray
 from postproc.collision import cache
 from postproc.collision.block import check_block
 from postproc.collision.model import CollisionModel
-from postproc.collision.query import EXACT_BELOW, check_joints, clearance_by_obstacle
-from postproc.collision.sweep import MAX_SAMPLES, check_joint_moves, check_paths, joint_move_samples
+from postproc.collision.query import EXACT_BELOW, clearance_by_obstacle
+from postproc.collision.sweep import (
+    CAPSULE_RESOLVE,
+    MAX_SAMPLES,
+    check_joint_moves,
+    check_paths,
+    joint_move_samples,
+    pose_table,
+)
 from postproc.errors import InfeasiblePoint, UnreachableError
 from postproc.motion import sample as S
 from postproc.optimise import assemble, choose, kernel
@@ -63,10 +71,14 @@ WINDOW = 12  # γ values checked on each side of a colliding choice per step
 FULL_AFTER = 6  # from this round on, colliding points are checked at every γ and branch
 MAX_ROUNDS = 12
 DROP_ROUNDS = 2  # as ``safe.SMALL_ROUNDS``: the safe-motion stage's rounds that drop small turns
-POINT_CHUNK = 256  # CL points per block query (bounds the joint values held at once)
+POINT_CHUNK = 256  # CL points per batch of marks (``_forbid_cells``: 8 × M bytes each)
+#: (CL point, γ) cells per block query: bounds the joint values and capsule ends held at once
+#: (about 2 kB a cell with the arm's capsules), large enough that numpy's work per call outweighs
+#: its overhead (on the 20k bench's first round 20 % less time than at 6 400)
+CELL_CHUNK = 1 << 15
 #: clearances of the plan's poses are resolved up to this (m), so that most moves between clear
 #: poses are proven clear by their ends alone (``find``)
-POSE_EXACT = 0.02
+POSE_EXACT = CAPSULE_RESOLVE  # the sweeps' resolution: their tables of these poses are shared
 #: the sweep step (m) of the moves between CL points: a move is proven clear by samples whose
 #: clearance exceeds half the step (docs/collision.md, Moves)
 STEP = 0.001
@@ -74,6 +86,10 @@ STEP = 0.001
 #: between two poses, whose bounds vary with their place on the distance field's grid (a plan
 #: hugging an object at zero clearance could never be proven clear between its points)
 ROOM = 0.004
+#: the marking does not refine a candidate that an upper bound already puts within this (m): it is
+#: marked unless its lower bound clears ``ROOM`` (on the 20k bench's first round not one candidate
+#: more is marked than by refining each, with 11 % fewer capsule evaluations)
+NEAR = 2 * ROOM
 #: the report's smallest clearance per object resolves every pose up to this first, and only the
 #: poses nearer than it up to ``EXACT_BELOW`` (the plan keeps ``ROOM``: the objects it works near
 #: come closer than this somewhere, the same figure at a fraction of the cost)
@@ -287,10 +303,10 @@ def find(model: CollisionModel, problem: Problem, rows: assemble.Rows, path: I64
     pose_key = (np.arange(n, dtype=np.int64) * M + path) * 8 + branch
     known, c_known = memo.poses(pose_key)
     todo = np.flatnonzero(~known)
-    poses = check_joints(model, np.vstack([rows.q[todo], q_dep]), exact_below=POSE_EXACT)
+    c_new = _pose_clearance(model, np.vstack([rows.q[todo], q_dep]))
     c_pose = c_known.copy()
-    c_pose[todo] = poses.clearance[: todo.size].astype(float)
-    c_dep = poses.clearance[todo.size :].astype(float)
+    c_pose[todo] = c_new[: todo.size]
+    c_dep = c_new[todo.size :]
     need = ROOM  # a pose this close is refused too (the sweeps need the room)
     clear_new = todo[c_pose[todo] > need]
     memo.add_poses(pose_key[clear_new], c_pose[clear_new])
@@ -357,6 +373,18 @@ def find(model: CollisionModel, problem: Problem, rows: assemble.Rows, path: I64
         prev=np.concatenate(prev).astype(np.int64),
         q_from=np.concatenate(q_from),
     )
+
+
+def _pose_clearance(model: CollisionModel, q: F64) -> F64:
+    """``(n,)`` the clearance of the poses ``q (n, 6)`` over every capsule, resolved below
+    ``POSE_EXACT`` (+inf for a row that is not finite): through ``sweep.pose_table``, whose tables the
+    motion checker's sweeps of the CL motions find again at their ends."""
+    out = np.full(q.shape[0], np.inf)
+    ok = np.flatnonzero(np.isfinite(q).all(axis=1))
+    if ok.size:
+        C, _ = pose_table(model, q[ok], POSE_EXACT)
+        out[ok] = C.min(axis=1) if C.shape[1] else np.inf
+    return out
 
 
 def _lin_sweep(problem: Problem, model: CollisionModel, j: I64, g0: I64, g1: I64, q0: F64) -> F64:
@@ -438,12 +466,16 @@ def mark(
     pts, gam, br = found.point[pose], found.gamma[pose], found.branch[pose]
     if pts.size == 0:
         return checked, colliding, pairs
-    # the choice itself first: the plan's check found it colliding, whatever the block query's
-    # bounds (both are lower bounds, computed at other samples) say about it
-    for j, g, b in zip(pts.tolist(), gam.tolist(), br.tolist(), strict=True):
-        reason = np.zeros((8, M), dtype=np.uint8)
-        reason[b, g] = Reason.COLLISION
-        st.forbid(j, reason)
+    # the choice itself is marked whatever the block query's bounds (both are lower bounds,
+    # computed at other samples) say about it: the plan's check found it colliding. The marks are
+    # written once at the end (one ``forbid`` per point): the queries below look only at γ values
+    # outside those already checked here, and skip the choices themselves
+    cells: list[tuple[I64, I64, I64]] = [(pts, br, gam)]
+    if len(model.groups["branch"]) == 0:
+        # every capsule placed alike for a pose and its wrist twin (the arm's capsules are flip
+        # invariant): the twin collides too, and the twins stay equal for the programme, which then
+        # solves one of them (on the 20k bench 30 % fewer rows of programme in the later rounds)
+        cells.append((pts, br ^ 1, gam))
     order = np.argsort(pts, kind="stable")
     pts, gam, br = pts[order], gam[order], br[order]
     _, first = np.unique(pts, return_index=True)
@@ -452,7 +484,8 @@ def mark(
     if full:
         branches[:] = True
         every = np.broadcast_to(np.arange(M), (pts.size, M))
-        hit, c = _check_rows(problem, store, model, pts, every, branches, pairs)
+        hit, c = _check_rows(problem, store, model, pts, every, branches, pairs, cells, skip=(br, gam))
+        _forbid_cells(st, M, *(np.concatenate(x) for x in zip(*cells, strict=True)))
         return checked + c, colliding + int(hit.sum()), pairs
     idx = np.arange(pts.size)
     branches[br, idx] = True
@@ -462,9 +495,11 @@ def mark(
     right = np.full(pts.size, WINDOW, dtype=np.int64)
     rows = idx  # which choice each query row belongs to
     rel = np.broadcast_to(np.arange(-WINDOW, WINDOW + 1), (pts.size, span))  # offsets from the choice
+    skip: tuple[I64, I64] | None = (br, np.full(pts.size, WINDOW, dtype=np.int64))  # the choices
     while rows.size:
         cols = (gam[rows, None] + rel) % M
-        hit, c = _check_rows(problem, store, model, pts[rows], cols, branches[:, rows], pairs)
+        hit, c = _check_rows(problem, store, model, pts[rows], cols, branches[:, rows], pairs, cells, skip)
+        skip = None
         checked += c
         colliding += int(hit.sum())
         # a side whose outermost γ collides goes on further, until the whole circle is covered
@@ -478,6 +513,7 @@ def mark(
         right[go_r] += span
         rows = np.concatenate([go_l, go_r])
         rel = np.concatenate(new_rel).reshape(-1, span)
+    _forbid_cells(st, M, *(np.concatenate(x) for x in zip(*cells, strict=True)))
     return checked, colliding, pairs
 
 
@@ -489,18 +525,27 @@ def _check_rows(
     cols: I64,
     branches: NDArray[np.bool_],
     pairs: Counter[tuple[str, str]],
+    cells: list[tuple[I64, I64, I64]],
+    skip: tuple[I64, I64] | None = None,
 ) -> tuple[NDArray[np.bool_], int]:
     """Check the candidates at CL points ``pts (P,)``, γ grid indices ``cols (P, W)``, of the branches
-    ``branches (8, P)`` that are otherwise feasible, and mark the colliding ones in the store ->
-    ``(collides (8, P, W), candidates checked)``."""
+    ``branches (8, P)`` that are otherwise feasible (and not ``skip = (branch (P,), column (P,))``,
+    one per row), and add the colliding ones to ``cells`` as ``(points, branches, γ indices)`` for
+    the caller to mark (``_forbid_cells``) -> ``(collides (8, P, W), candidates checked)``. The chunks
+    of points are queried by ``problem.threads`` workers (numpy releases the GIL in its loops) on
+    the store as it was at the call, so the result does not depend on the thread count."""
     P, W = cols.shape
     hit = np.zeros((8, P, W), dtype=bool)
-    checked = 0
+    if P == 0:
+        return hit, 0
     tcp_T_flange = problem.tcp_T_flange
     st = store
     names_p, names_o = model.part_names, model.env.names
-    for lo in range(0, P, POINT_CHUNK):
-        hi = min(P, lo + POINT_CHUNK)
+    threads = max(1, int(problem.threads))
+    size = max(1, CELL_CHUNK // W)  # not by the thread count: the chunks' rows shape the bounds
+
+    def query(lo: int) -> tuple[int, int, NDArray[np.bool_], NDArray[np.int16], NDArray[np.int16]]:
+        hi = min(P, lo + size)
         p = pts[lo:hi]
         cc = cols[lo:hi]
         coeffs = kernel.linear_pose_coeffs(problem.R0[p], problem.p[p], tcp_T_flange)  # (p, 12, 3)
@@ -508,24 +553,43 @@ def _check_rows(
         q, _ = kernel.ik_block(problem.kp, np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, cs)))
         reason = np.take_along_axis(st.reasons_at(p), cc[None], axis=2)  # (8, p, W)
         check = (reason == Reason.FEASIBLE) & branches[:, lo:hi, None]
-        checked += int(check.sum())
-        need = ROOM
-        res = check_block(model, q, check, exact_below=need, decide=True)  # marked at <= ROOM
-        col = (res.clearance <= need) & check
+        if skip is not None:
+            check[skip[0][lo:hi], np.arange(hi - lo), skip[1][lo:hi]] = False
+        res = check_block(model, q, check, exact_below=ROOM, decide=True, near_below=NEAR)
+        col = (res.clearance <= ROOM) & check
+        return int(check.sum()), hi, col, res.part[col], res.obstacle[col]
+
+    starts = list(range(0, P, size))
+    if threads > 1 and len(starts) > 1:
+        with ThreadPoolExecutor(max_workers=threads) as pool:
+            results = list(pool.map(query, starts))
+    else:
+        results = [query(lo) for lo in starts]
+    checked = 0
+    for lo, (c, hi, col, part, obst) in zip(starts, results, strict=True):
+        checked += c
         hit[:, lo:hi] = col
         if not col.any():
             continue
-        b, i, w = np.nonzero(col)
-        for (pp, oo), num in Counter(zip(res.part[b, i, w].tolist(), res.obstacle[b, i, w].tolist(),
-                                        strict=True)).items():
+        for (pp, oo), num in Counter(zip(part.tolist(), obst.tolist(), strict=True)).items():
             pairs[(_name(names_p, pp), _name(names_o, oo))] += num
-        for ii in np.unique(i).tolist():
-            r = np.zeros((8, problem.M), dtype=np.uint8)
-            sel = col[:, ii]  # (8, W)
-            bb, ww = np.nonzero(sel)
-            r[bb, cc[ii, ww]] = Reason.COLLISION
-            st.forbid(int(p[ii]), r)
+        b, i, w = np.nonzero(col)
+        cells.append((pts[lo + i], b, cols[lo + i, w]))
     return hit, checked
+
+
+def _forbid_cells(store: CandidateStore, M: int, point: I64, branch: I64, gamma: I64) -> None:
+    """Mark the candidates ``(point, branch, γ grid index) (K,)`` ``Reason.COLLISION`` (where they
+    are feasible: ``forbid``), one ``forbid`` per point."""
+    if point.size == 0:
+        return
+    uniq, inv = np.unique(point, return_inverse=True)
+    for lo in range(0, uniq.size, POINT_CHUNK):  # (256, 8, M) bytes at a time
+        sel = np.flatnonzero((inv >= lo) & (inv < lo + POINT_CHUNK))
+        r = np.zeros((min(POINT_CHUNK, uniq.size - lo), 8, M), dtype=np.uint8)
+        r[inv[sel] - lo, branch[sel], gamma[sel] % M] = Reason.COLLISION
+        for u, j in enumerate(uniq[lo : lo + POINT_CHUNK].tolist()):
+            store.forbid(j, r[u])
 
 
 def _name(names: tuple[str, ...], k: int) -> str:
