@@ -49,11 +49,43 @@ def test_blocks_freed_between_live_ones_go_back_to_the_system() -> None:
     assert all(k.sum() > 0 for k in kept)
 
 
-def test_a_windowed_run_maps_large_blocks_and_the_calls_repeat_harmlessly() -> None:
+_CHILD = """
+import os, sys, threading
+import numpy as np
+from postproc.optimise import heap
+def rss():
+    with open("/proc/self/statm") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
+if sys.argv[1] == "map":
     heap.map_large_blocks()
-    heap.map_large_blocks()
-    big = np.ones(8 << 20, dtype=np.uint8)  # 8 MiB: pages of its own
-    before = _rss_mib()
-    del big
-    assert before - _rss_mib() > 6
-    heap.release()
+big = np.ones(30 << 20, dtype=np.uint8)
+del big  # without the fixed threshold: the blocks below now come from the heaps
+keep = []
+def work(k):
+    arrs = []
+    for i in range(80):  # blocks of about 8 MB, a few live at a time, small ones kept between
+        arrs.append(np.ones((2000 + 37 * i + k, 1000 + k), dtype=np.float32))
+        if i % 3 == 0:
+            keep.append(np.ones(10000 + i))
+        if len(arrs) > 8:
+            arrs.pop(0)
+start = rss()
+ts = [threading.Thread(target=work, args=(k,)) for k in range(2)]
+[t.start() for t in ts]
+[t.join() for t in ts]
+print(rss() - start)
+"""
+
+
+@pytest.mark.parametrize("mapped", [True, False])
+def test_a_windowed_run_gives_freed_large_blocks_back_at_once(mapped: bool) -> None:
+    """With ``map_large_blocks`` (a fresh process, as a run is) the blocks of about 8 MB that
+    worker threads allocate and free leave the resident memory at once; without it, after a
+    larger block was freed, they stay in the threads' heaps."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _CHILD, "map" if mapped else "plain"], capture_output=True,
+                         text=True, check=True)
+    resident = float(out.stdout.strip())  # MiB still resident after the threads' work
+    assert (resident < 32) == mapped, resident
