@@ -152,3 +152,30 @@ def test_a_windowed_store_avoids_the_object_as_the_whole_store_does(free, monkey
     assert {k: v for k, v in whole.collision.items() if k not in drop} == {
         k: v for k, v in win.collision.items() if k not in drop
     }
+
+
+def test_the_rounds_time_counts_what_the_programme_counts_once(free, monkeypatch):
+    """``collide_dp`` is the rounds' final paths and rows: the programme's own seconds (``dp`` and
+    its evaluation) are counted by it alone, not again under ``collide_dp``."""
+    import time
+
+    from postproc.optimise import choose
+
+    cell0, plan0 = free
+    cell = _with(make_cell(), _bracket_box(cell0, plan0.q[len(plan0) // 2]))
+    real_choose, real_clock = choose.choose, time.perf_counter
+    late = [0.0]  # seconds the clock is put forward
+    monkeypatch.setattr(time, "perf_counter", lambda: real_clock() + late[0])
+
+    def slow(*args, timings=None, **kw):
+        out = real_choose(*args, timings=timings, **kw)
+        late[0] += 1000.0  # as if the programme had taken 1000 s more, and counted them
+        if timings is not None:
+            timings.add("dp", 1000.0)
+        return out
+
+    monkeypatch.setattr(choose, "choose", slow)
+    plan = optimise(long_path(), cell)
+    assert plan.collision["rounds"] >= 2
+    assert plan.stage_seconds["dp"] >= 1000.0 * plan.collision["rounds"]
+    assert 0 <= plan.stage_seconds["collide_dp"] < 1000.0

@@ -162,12 +162,14 @@ def avoid(problem: Problem, store: CandidateStore, timings: Timings) -> tuple[Av
             if store.mask_edits != edits:
                 solved.clear()
                 edits = store.mask_edits
-            t0 = time.perf_counter()
+            t0, counted = time.perf_counter(), sum(timings.seconds.values())
             choice = choose.choose(problem, store, segs, solved, timings=timings)
             final = choose.final_paths(problem, store, choice)
             path = final.path
             rows = assemble.rows(problem, store, choice, final, (), timings.seconds)
-            timings.tick("collide_dp", t0)
+            # the round's final paths and rows; what choose counts itself (dp, evaluation) stays there
+            inner = sum(timings.seconds.values()) - counted
+            timings.add("collide_dp", time.perf_counter() - t0 - inner)
             rounds += 1
             t0 = time.perf_counter()
             found = find(model, problem, rows, path)
