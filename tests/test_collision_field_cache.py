@@ -56,7 +56,7 @@ def same(a: DistanceField, b: DistanceField) -> None:
 
 def test_a_hit_is_the_field_a_build_gives(cache_dir: Path, builds: list[int]) -> None:
     V, F = mesh()
-    fresh = build_field(V, F, SPACING, BAND, 4, COARSE)
+    fresh = build_field(V, F, SPACING, BAND, coarse_band=COARSE)
     first = fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE)
     second = fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE)
     assert len(builds) == 1  # the second came from the file
@@ -87,7 +87,7 @@ def test_anything_the_field_depends_on_gives_another_key(
         monkeypatch.setattr(fieldcache, "_CODE", b"another version of the code")
     got = fieldcache.cached_field(V, F, spacing, band, coarse_band=coarse)
     assert len(builds) == 2
-    same(got, build_field(V, F, spacing, band, 4, coarse))
+    same(got, build_field(V, F, spacing, band, coarse_band=coarse))
     assert len(list(cache_dir.glob("*.npz"))) == 2
 
 
@@ -112,7 +112,7 @@ def test_a_damaged_or_foreign_file_is_never_served(
         path.write_bytes(path.read_bytes()[:1000])
     else:
         other = mesh(shift=0.5) if damage == "foreign" else mesh()
-        f = build_field(other[0], other[1], SPACING, BAND, 4, COARSE)
+        f = build_field(other[0], other[1], SPACING, BAND, coarse_band=COARSE)
         arrays = fieldcache._arrays(f, "")
         if damage == "bad_dtype":
             arrays["L"] = arrays["L"].astype(np.float64)
@@ -122,7 +122,7 @@ def test_a_damaged_or_foreign_file_is_never_served(
         np.savez(path, key=np.array(key), **arrays)  # type: ignore[arg-type]
     got = fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE)
     assert len(builds) == 2  # rebuilt, not read
-    same(got, build_field(V, F, SPACING, BAND, 4, COARSE))
+    same(got, build_field(V, F, SPACING, BAND, coarse_band=COARSE))
     again = fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE)  # the rebuilt file replaced it
     assert len(builds) == 2
     same(again, got)
@@ -139,7 +139,7 @@ def test_concurrent_writers_leave_one_whole_file(cache_dir: Path) -> None:
         t.start()
     for t in threads:
         t.join()
-    ref = build_field(V, F, SPACING, BAND, 4, COARSE)
+    ref = build_field(V, F, SPACING, BAND, coarse_band=COARSE)
     assert len(out) == 4
     for f in out:
         same(f, ref)
@@ -185,7 +185,7 @@ def test_an_unwritable_folder_leaves_the_run_as_it_is(
     monkeypatch.delenv("POSTPROC_FIELD_CACHE", raising=False)
     V, F = mesh()
     got = fieldcache.cached_field(V, F, SPACING, BAND, coarse_band=COARSE)
-    same(got, build_field(V, F, SPACING, BAND, 4, COARSE))
+    same(got, build_field(V, F, SPACING, BAND, coarse_band=COARSE))
     assert len(builds) == 1
 
 

@@ -173,8 +173,9 @@ def build_field(
     faces: NDArray[np.integer],
     spacing: float,
     band: float,
-    coarse_factor: int = 4,
+    *,
     coarse_band: float = 0.0,
+    coarse_factor: int = 4,
 ) -> DistanceField:
     """``vertices (nv, 3)`` m, ``faces (nf, 3)`` vertex indices, grid ``spacing`` m, ``band`` m the
     margin of the grid around the mesh's bounding box -> ``DistanceField``. With ``coarse_band >

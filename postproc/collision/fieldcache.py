@@ -111,13 +111,12 @@ def cached_field(
     coarse_band: float = 0.0,
     coarse_factor: int = 4,
 ) -> DistanceField:
-    """``build_field(vertices, faces, spacing, band, coarse_factor, coarse_band)``, from the cache
-    when it holds this field (module docstring); the two settings by keyword, since ``build_field``
-    takes them positionally in the other order."""
+    """``build_field(vertices, faces, spacing, band, coarse_band=, coarse_factor=)``, from the
+    cache when it holds this field (module docstring)."""
     V = np.asarray(vertices, dtype=np.float64)
     F = np.asarray(faces, dtype=np.int64)
     if not enabled() or code_version() is None:
-        return build_field(V, F, spacing, band, coarse_factor, coarse_band)
+        return build_field(V, F, spacing, band, coarse_band=coarse_band, coarse_factor=coarse_factor)
     key = field_key(V, F, float(spacing), float(band), float(coarse_band), int(coarse_factor))
     path = folder() / f"{key}.npz"
     got = _load(path, key)
@@ -125,7 +124,7 @@ def cached_field(
         with contextlib.suppress(OSError):
             os.utime(path)  # recently used
         return got
-    built = build_field(V, F, spacing, band, coarse_factor, coarse_band)
+    built = build_field(V, F, spacing, band, coarse_band=coarse_band, coarse_factor=coarse_factor)
     _store(path, key, built)
     return built
 
