@@ -18,7 +18,6 @@ of the safe-motion work).
 from __future__ import annotations
 
 import threading
-import weakref
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -27,6 +26,7 @@ from numpy.typing import NDArray
 
 from postproc.collision.model import GROUPS, Capsules, CollisionModel
 from postproc.collision.query import capsule_clearance, capsule_ends
+from postproc.memo import IdentityMemo
 from postproc.robot import kinematics as K
 from postproc.threads import configured_threads
 
@@ -357,28 +357,7 @@ class _PoseMemo:
         self.lock = threading.Lock()
 
 
-_MEMOS: dict[int, tuple[weakref.ref[CollisionModel], _PoseMemo]] = {}
-_MEMOS_LOCK = threading.Lock()
-
-
-def _memo(model: CollisionModel) -> _PoseMemo:
-    with _MEMOS_LOCK:
-        hit = _MEMOS.get(id(model))
-        if hit is not None and hit[0]() is model:
-            return hit[1]
-        for k in [k for k, (ref, _) in _MEMOS.items() if ref() is None]:
-            del _MEMOS[k]
-        memo = _PoseMemo()
-        _MEMOS[id(model)] = (weakref.ref(model), memo)
-        weakref.finalize(model, _drop_memo, id(model))  # its tables go with the model
-        return memo
-
-
-def _drop_memo(key: int) -> None:
-    with _MEMOS_LOCK:
-        hit = _MEMOS.get(key)
-        if hit is not None and hit[0]() is None:
-            del _MEMOS[key]
+_MEMOS: IdentityMemo[CollisionModel, _PoseMemo] = IdentityMemo()  # a model's tables go with it
 
 
 def pose_table(model: CollisionModel, q: Array, exact_below: float) -> tuple[Array, NDArray[np.int16]]:
@@ -393,7 +372,7 @@ def pose_table(model: CollisionModel, q: Array, exact_below: float) -> tuple[Arr
     n, K = q.shape[0], len(caps)
     key = np.rint(q / POSE_QUANTUM).astype(np.int64)
     tag = [(exact_below, k.tobytes()) for k in key]
-    memo = _memo(model)
+    memo = _MEMOS.get(model, _PoseMemo)
     out_c = np.empty((n, K))
     out_o = np.empty((n, K), dtype=np.int16)
     with memo.lock:

@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import dataclasses
 import time
-import weakref
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -57,6 +56,7 @@ from postproc.collision.sweep import (
     pose_table,
 )
 from postproc.errors import InfeasiblePoint, UnreachableError
+from postproc.memo import IdentityMemo
 from postproc.motion import sample as S
 from postproc.optimise import assemble, choose, kernel
 from postproc.optimise.plan import Plan, Reason
@@ -276,19 +276,12 @@ class _Proven:
         self.move_keys = np.union1d(self.move_keys, keys)
 
 
-_PROVEN: dict[int, tuple[weakref.ref[Problem], _Proven]] = {}
+_PROVEN: IdentityMemo[Problem, _Proven] = IdentityMemo()
 
 
 def _proven(problem: Problem) -> _Proven:
     """The memo of ``problem`` (dropped with it)."""
-    hit = _PROVEN.get(id(problem))
-    if hit is not None and hit[0]() is problem:
-        return hit[1]
-    for k in [k for k, (ref, _) in _PROVEN.items() if ref() is None]:
-        del _PROVEN[k]
-    memo = _Proven()
-    _PROVEN[id(problem)] = (weakref.ref(problem), memo)
-    return memo
+    return _PROVEN.get(problem, _Proven)
 
 
 def find(model: CollisionModel, problem: Problem, rows: assemble.Rows, path: I64) -> Found:
