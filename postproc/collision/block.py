@@ -57,6 +57,19 @@ def _pair_bounds(
     return lo, hi, ob, oh
 
 
+def _sq_dist(X: Array, i: NDArray[np.intp], j: NDArray[np.intp]) -> Array:
+    """``X (n, K, 3)`` -> ``(len(i), K)`` squared distances ``|X[i] − X[j]|²``, coordinate by
+    coordinate (an einsum over the last axis of 3 runs 3 elements at a time), the squares summed in
+    einsum's order: the same values bit for bit."""
+    total: Array | None = None
+    for k in (0, 2, 1):
+        d = X[i, :, k] - X[j, :, k]
+        d *= d
+        total = d if total is None else total + d
+    assert total is not None
+    return total
+
+
 def _coherent(
     model: CollisionModel,
     caps: Capsules,
@@ -114,8 +127,7 @@ def _coherent(
         if ok.size == 0:
             return
         r_, n_ = p[ok], nb[ok]
-        dA, dB = A[r_] - A[n_], B[r_] - B[n_]
-        d = np.sqrt(np.maximum(np.einsum("nkc,nkc->nk", dA, dA), np.einsum("nkc,nkc->nk", dB, dB)))
+        d = np.sqrt(np.maximum(_sq_dist(A, r_, n_), _sq_dist(B, r_, n_)))
         cand = lo[n_] - d
         better = cand > lo[r_]
         lo[r_] = np.where(better, cand, lo[r_])

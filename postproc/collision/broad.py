@@ -33,14 +33,22 @@ class UnionBound:
     def lower_bound(self, x: Array) -> Array:
         """``x (..., 3)`` base frame -> ``(...)`` a lower bound of the clearance (distance minus
         margin) to every obstacle."""
-        f = (np.asarray(x, dtype=float) - self.origin) / self.h
-        shape = np.array(self.U.shape) - 1
-        ic = np.rint(f)
-        inside = np.all((ic >= 0) & (ic <= shape), axis=-1)
-        ic = np.clip(ic, 0, shape)
-        ii = ic.astype(np.intp)
-        node = self.U[ii[..., 0], ii[..., 1], ii[..., 2]].astype(float)
-        off = np.linalg.norm(f - ic, axis=-1) * self.h
+        x = np.asarray(x, dtype=float)
+        dims = self.U.shape
+        flat = np.zeros(x.shape[:-1])  # the nearest node's flat index (exact in float64)
+        off2 = np.zeros(x.shape[:-1])
+        inside = np.ones(x.shape[:-1], dtype=bool)
+        for k in range(3):  # coordinate by coordinate: (n, 3) against (3,) loops run 3 elements at a time
+            f = (x[..., k] - self.origin[k]) / self.h
+            ic = np.rint(f)
+            inside &= (ic >= 0) & (ic <= dims[k] - 1)
+            np.clip(ic, 0, dims[k] - 1, out=ic)
+            f -= ic
+            f *= f
+            off2 += f
+            flat += ic * float(np.prod(dims[k + 1 :]))
+        node = self.U.reshape(-1).take(flat.astype(np.intp)).astype(float)
+        off = np.sqrt(off2) * self.h
         return np.where(inside, node - off, self.far)
 
 

@@ -64,25 +64,51 @@ class DistanceField:
         is the nearest node's ``L + delta + h√3/2`` (a marked node lies within h√3/2 of the surface)
         plus the distance to it, where this grid answers; +inf elsewhere."""
         x = np.asarray(x, dtype=float)
-        f = (x - self.origin) * (1.0 / self.h)
-        hi_idx = np.array(self.shape) - 1
-        ic = np.rint(f)
-        cl = np.clip(ic, 0, hi_idx)
-        outside = np.any(cl != ic, axis=-1)
-        _, ny, nz = self.shape
-        flat = cl.astype(np.intp) @ np.array([ny * nz, nz, 1], dtype=np.intp)  # the nearest node's index
-        node = self.L.reshape(-1)[flat].astype(float)
-        d = f - cl
-        off = np.sqrt(np.einsum("...k,...k->...", d, d)) * self.h  # to that node (outside: the grid's edge)
-        e = np.maximum(np.maximum(self.lo - x, x - self.hi), 0.0)
-        box = np.sqrt(np.einsum("...k,...k->...", e, e))
-        lower = np.maximum(node - off, box)
-        upper = np.where(outside, np.inf, np.maximum(node, 0.0) + (self.delta + SQRT3_2 * self.h) + off)
-        if self.coarse is not None and outside.any():
-            lo_c, hi_c = self.coarse.bounds(x[outside])
-            lower[outside] = np.maximum(lower[outside], lo_c)
-            upper[outside] = hi_c
-        return lower, upper
+        shape = x.shape[:-1]
+        X = x.reshape(-1, 3)
+        n = X.shape[0]
+        # one coordinate at a time: numpy's loops over an (n, 3) array broadcast against a (3,)
+        # one run 3 elements long, which costs twice the arithmetic itself
+        dims = self.shape
+        stride = (float(dims[1] * dims[2]), float(dims[2]), 1.0)
+        flat = np.zeros(n)  # the nearest node's flat index (exact in float64)
+        off2 = np.zeros(n)  # squared distance to it, in grid units
+        box2 = np.zeros(n)  # squared distance to the mesh's bounding box
+        outside = np.zeros(n, dtype=bool)
+        node_k = np.empty(n)
+        for k in (0, 2, 1):  # the squares summed in numpy's einsum order: the same bounds bit for bit
+            xk = X[:, k]
+            f = xk - self.origin[k]
+            f *= 1.0 / self.h
+            c = np.rint(f)
+            np.clip(c, 0.0, float(dims[k] - 1), out=node_k)
+            outside |= node_k != c
+            f -= node_k
+            f *= f
+            off2 += f
+            node_k *= stride[k]
+            flat += node_k
+            e = self.lo[k] - xk
+            np.maximum(e, xk - self.hi[k], out=e)
+            np.maximum(e, 0.0, out=e)
+            e *= e
+            box2 += e
+        node = self.L.reshape(-1).take(flat.astype(np.intp)).astype(float)
+        off = np.sqrt(off2)
+        off *= self.h  # to the nearest node (outside: the grid's edge)
+        lower = node - off
+        np.maximum(lower, np.sqrt(box2), out=lower)
+        np.maximum(node, 0.0, out=node)
+        node += self.delta + SQRT3_2 * self.h
+        node += off
+        upper = node
+        if outside.any():
+            upper[outside] = np.inf
+            if self.coarse is not None:
+                lo_c, hi_c = self.coarse.bounds(X[outside])
+                lower[outside] = np.maximum(lower[outside], lo_c)
+                upper[outside] = hi_c
+        return lower.reshape(shape), upper.reshape(shape)
 
     def error_bound(self, x: Array) -> Array:
         """``x (..., 3)`` -> ``(...)`` m: how far below the true distance ``lower_bound`` may be at

@@ -61,8 +61,11 @@ def segment_segment_distance(a0: Array, b0: Array, a1: Array, b1: Array) -> Arra
 def point_box_distance(p: Array, half: Array) -> Array:
     """``p (..., 3)`` in the box frame, ``half (..., 3)`` half extents -> ``(...)`` distance, 0
     inside."""
-    q = np.maximum(np.abs(p) - half, 0.0)
-    return np.asarray(np.sqrt(np.einsum("...k,...k->...", q, q)))
+    p, half = np.asarray(p), np.asarray(half)
+    # coordinate by coordinate (an (n, 3) loop against a (3,) one runs 3 elements at a time), the
+    # squares summed in numpy's einsum order: the same values bit for bit
+    x, y, z = (np.maximum(np.abs(p[..., k]) - half[..., k], 0.0) for k in range(3))
+    return np.asarray(np.sqrt((x * x + z * z) + y * y))
 
 
 def segment_box_distance(a: Array, b: Array, half: Array) -> Array:

@@ -52,7 +52,10 @@ class Clearance:
 
 
 def _transform(T: Array, x: Array) -> Array:
-    return np.asarray(x @ T[:3, :3].T + T[:3, 3])
+    out = np.asarray(x @ T[:3, :3].T)
+    for k in range(3):  # column by column: an (n, 3) + (3,) loop runs 3 elements at a time
+        out[..., k] += T[k, 3]
+    return out
 
 
 def _samples(a: Array, b: Array, spacing: float) -> tuple[Array, Array, NDArray[np.int64]]:
@@ -63,7 +66,10 @@ def _samples(a: Array, b: Array, spacing: float) -> tuple[Array, Array, NDArray[
     start = np.cumsum(count) - count
     owner = np.repeat(np.arange(a.shape[0]), count)
     t = (np.arange(owner.size) - start[owner]) / (count[owner] - 1)
-    pts = a[owner] + t[:, None] * (b - a)[owner]
+    d = b - a
+    pts = np.empty((owner.size, 3))
+    for k in range(3):  # coordinate by coordinate: (m, 1) × (m, 3) loops run 3 elements at a time
+        pts[:, k] = a[owner, k] + t * d[owner, k]
     return pts, length / (count - 1), count
 
 
@@ -96,11 +102,15 @@ def _field_bound(
     sub = COARSE + 1  # fine samples per interval: spacing <= h
     t = np.linspace(0.0, 1.0, sub)
     p0, p1 = pts[left[hot]], pts[left[hot] + 1]
-    flb, fub = f.bounds(p0[:, None, :] + t[None, :, None] * (p1 - p0)[:, None, :])
-    interval[hot] = np.maximum(interval[hot], flb.min(axis=1) - 0.5 * step[own[hot]] / (sub - 1))
+    dp = p1 - p0
+    fine = np.empty((sub, hot.size, 3))  # sample-major: each coordinate's loop runs over the intervals
+    for k in range(3):
+        fine[:, :, k] = p0[None, :, k] + t[:, None] * dp[None, :, k]
+    flb, fub = f.bounds(fine)  # (sub, hot)
+    interval[hot] = np.maximum(interval[hot], flb.min(axis=0) - 0.5 * step[own[hot]] / (sub - 1))
     refined = np.full(n, np.inf)
     np.minimum.at(refined, own, interval)
-    np.minimum.at(upper, own[hot], fub.min(axis=1))
+    np.minimum.at(upper, own[hot], fub.min(axis=0))
     lower = np.where(refine, np.maximum(lower, refined), lower)
     return lower, upper
 
