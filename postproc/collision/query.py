@@ -52,10 +52,7 @@ class Clearance:
 
 
 def _transform(T: Array, x: Array) -> Array:
-    out = np.asarray(x @ T[:3, :3].T)
-    for k in range(3):  # column by column: an (n, 3) + (3,) loop runs 3 elements at a time
-        out[..., k] += T[k, 3]
-    return out
+    return np.asarray(x @ T[:3, :3].T + T[:3, 3])
 
 
 def _samples(a: Array, b: Array, spacing: float) -> tuple[Array, Array, NDArray[np.int64]]:

@@ -183,12 +183,10 @@ def avoid(problem: Problem, store: CandidateStore, timings: Timings) -> tuple[Av
             checked += c
             colliding += k
             pairs.update(p)
-            pts = set(found.point.tolist())
-            marked_points |= pts
+            marked_points |= set(found.point.tolist())
             edits = store.mask_edits  # our own mask edits: only the segments they touch go stale
             # segments holding a marked point are solved again; the others keep their results
-            for key in [key for key in solved if any(key[0] <= j < key[1] for j in pts)]:
-                del solved[key]
+            _drop_stale(solved, found.point)
             timings.tick("collide", t0)
         if len(found) or outer == DROP_ROUNDS:
             break
@@ -236,11 +234,18 @@ def recheck(
     found = find(model, problem, rows, path)
     if len(found):
         mark(problem, store, model, found, seen={int(j): 1 for j in found.point[found.move]})
-        pts = set(found.point.tolist())
-        for key in [key for key in solved if any(key[0] <= j < key[1] for j in pts)]:
-            del solved[key]
+        _drop_stale(solved, found.point)
     timings.tick("collide", t0)
     return bool(len(found))
+
+
+def _drop_stale(solved: choose.Solved, points: I64) -> None:
+    """Drop from ``solved`` the results of the segments ``[lo, hi)`` holding one of ``points``."""
+    pts = np.unique(points)
+    for key in list(solved):
+        at = int(np.searchsorted(pts, key[0]))  # the first marked point at or after lo
+        if at < pts.size and pts[at] < key[1]:
+            del solved[key]
 
 
 class _Proven:
