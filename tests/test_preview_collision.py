@@ -142,3 +142,27 @@ def test_screened_smallest_clearance_per_object_is_the_full_querys(cell, screen)
         assert np.all(b.clearance[kept] >= min(screen, float(a.clearance[k])))
     mins = [float(a.clearance.min()) for a in full]
     assert min(mins) < screen < max(mins)  # objects nearer than the screen and objects beyond it
+
+
+def test_a_hint_from_the_pose_tables_gives_the_same_smallest_clearance_per_object(cell):
+    # collide.summary passes the plan's pose tables' smallest clearance as a hint: the poses it puts
+    # beyond the screen are not screened, and the figures per object are those of the full query
+    from postproc.collision.sweep import pose_table
+
+    model = prepare(cell, (0.01, 0.05))
+    rng = np.random.default_rng(7)
+    home = np.deg2rad([0.0, -60.0, 100.0, 0.0, 50.0, 0.0])
+    q = home + rng.normal(0.0, np.deg2rad(25.0), (1500, 6))
+    q = q[check_joints(model, q).clearance > 0][:300]
+    screen = 0.03
+    hint = pose_table(model, q, 0.02)[0].min(axis=1)
+    assert (hint >= screen).sum() > 50 and (hint < screen).sum() >= 5  # poses skipped and screened
+    full = clearance_by_obstacle(model, q)
+    hinted = clearance_by_obstacle(model, q, screen=screen, hint=hint)
+    for a, b in zip(full, hinted, strict=True):
+        k = int(np.argmin(a.clearance))
+        assert int(np.argmin(b.clearance)) == k
+        assert b.clearance[k] == a.clearance[k] and b.part[k] == a.part[k] and b.obstacle[k] == a.obstacle[k]
+        assert np.all(b.clearance <= np.maximum(a.clearance, hint) + 1e-12)  # never above a bound it had
+        skipped = b.part < 0
+        assert np.all(b.clearance[skipped] <= hint[skipped])  # the hint kept, never above it

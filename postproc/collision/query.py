@@ -305,7 +305,11 @@ def only_obstacle(env: Environment, j: int) -> Environment:
 
 
 def clearance_by_obstacle(
-    model: CollisionModel, qs: Array, exact_below: float = EXACT_BELOW, screen: float | None = None
+    model: CollisionModel,
+    qs: Array,
+    exact_below: float = EXACT_BELOW,
+    screen: float | None = None,
+    hint: Array | None = None,
 ) -> list[Clearance]:
     """``check_joints`` for each obstacle on its own (in ``Environment.names`` order): the report's
     smallest clearance per object along a plan, and which robot part it is. ``obstacle`` holds the
@@ -316,7 +320,12 @@ def clearance_by_obstacle(
     those poses are resolved up to ``exact_below`` and the others keep their bound (at least
     ``screen``, so above the object's smallest clearance); an object that stays beyond ``screen``
     everywhere is resolved up to ``exact_below`` at every pose. Every value is still a lower bound,
-    and the smallest per object the same up to the field's resolution."""
+    and the smallest per object the same up to the field's resolution.
+
+    ``hint (N,)`` (with ``screen``): lower bounds of the clearance to every object at each pose (the
+    plan's pose tables, ``sweep.pose_table``, give them for free): a pose it puts at ``screen`` or
+    beyond is not screened and keeps it as its bound (part and obstacle −1), unless its object is
+    resolved at every pose."""
     q = np.atleast_2d(np.asarray(qs, dtype=float))
     ok = np.isfinite(q).all(axis=1)
     placed = [(model.groups[g], *capsule_ends(model, q[ok], model.groups[g])) for g in model.groups
@@ -329,8 +338,20 @@ def clearance_by_obstacle(
         o = np.full(q.shape[0], -1, np.int16)
         if placed:
             first = exact_below if screen is None else min(screen, exact_below)
-            res = _combine(*(_placed_clearance(env, A, B, caps, first) for caps, A, B in placed))
-            cc, pp, oo = res.clearance, res.part, res.obstacle
+            if first < exact_below and hint is not None:
+                bound = np.asarray(hint, dtype=float)[ok]
+                look = np.flatnonzero(~(bound >= first))  # the others are beyond the screen already
+                cc = bound.astype(np.float32)
+                cc = np.where(cc > bound, np.nextafter(cc, np.float32(-np.inf)), cc)  # never above it
+                pp = np.full(cc.size, -1, np.int16)
+                oo = np.full(cc.size, -1, np.int16)
+                if look.size:
+                    res = _combine(*(_placed_clearance(env, A[look], B[look], caps, first)
+                                     for caps, A, B in placed))
+                    cc[look], pp[look], oo[look] = res.clearance, res.part, res.obstacle
+            else:
+                res = _combine(*(_placed_clearance(env, A, B, caps, first) for caps, A, B in placed))
+                cc, pp, oo = res.clearance, res.part, res.obstacle
             if first < exact_below:
                 near = cc < first
                 redo = np.flatnonzero(near) if near.any() else np.arange(cc.size)

@@ -632,7 +632,10 @@ def summary(plan: Plan, avoidance: Avoidance) -> dict[str, Any]:
         return {}
     objects = []
     q = np.asarray(plan.q, dtype=float)
-    for res in clearance_by_obstacle(model, q, exact_below=EXACT_BELOW, screen=SCREEN):
+    # the plan's poses were resolved capsule by capsule in the rounds (their tables are kept): their
+    # smallest clearance to any object spares the screening of the poses beyond ``SCREEN``
+    hint = _pose_clearance(model, q)
+    for res in clearance_by_obstacle(model, q, exact_below=EXACT_BELOW, screen=SCREEN, hint=hint):
         j = int(np.argmin(res.clearance)) if res.clearance.size else -1
         c = float(res.clearance[j]) if j >= 0 else float("inf")
         oi = int(res.obstacle[j]) if j >= 0 else -1
