@@ -52,7 +52,12 @@ class Clearance:
 
 
 def _transform(T: Array, x: Array) -> Array:
-    return np.asarray(x @ T[:3, :3].T + T[:3, 3])
+    out = np.asarray(x @ T[:3, :3].T)
+    if out.ndim != 2 or out.shape[0] < 1024:  # small: one call beats three
+        return np.asarray(out + T[:3, 3])
+    for k in range(3):  # column by column: an (n, 3) + (3,) loop runs 3 elements at a time
+        out[:, k] += T[k, 3]
+    return out
 
 
 def _samples(a: Array, b: Array, spacing: float) -> tuple[Array, Array, NDArray[np.int64]]:
