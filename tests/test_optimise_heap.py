@@ -29,7 +29,7 @@ def test_blocks_freed_between_live_ones_go_back_to_the_system() -> None:
 
     def work() -> None:
         # a freed large block raises glibc's mmap threshold above it (unless fixed by
-        # ``map_large_blocks`` at 1 MiB): the blocks below then come from the thread's heap
+        # ``map_large_blocks``): the blocks below then come from the thread's heap
         del_me = np.ones(4 << 20, dtype=np.uint8)
         del del_me
         for _ in range(256):  # 256 × 256 KiB = 64 MiB below the mmap threshold, from the heap
@@ -58,16 +58,16 @@ def rss():
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 2**20
 if sys.argv[1] == "map":
     heap.map_large_blocks()
-big = np.ones(30 << 20, dtype=np.uint8)
+big = np.ones(30 << 20, dtype=np.uint8)  # above the blocks, below glibc's 32 MiB limit
 del big  # without the fixed threshold: the blocks below now come from the heaps
 keep = []
 def work(k):
     arrs = []
-    for i in range(80):  # blocks of about 8 MB, a few live at a time, small ones kept between
-        arrs.append(np.ones((2000 + 37 * i + k, 1000 + k), dtype=np.float32))
+    for i in range(60):  # blocks just above the threshold, a few live at a time, small ones between
+        arrs.append(np.ones(heap.MMAP_BYTES // 4 + 1000 * (37 * i + k), dtype=np.float32))
         if i % 3 == 0:
             keep.append(np.ones(10000 + i))
-        if len(arrs) > 8:
+        if len(arrs) > 4:
             arrs.pop(0)
 start = rss()
 ts = [threading.Thread(target=work, args=(k,)) for k in range(2)]
@@ -79,9 +79,9 @@ print(rss() - start)
 
 @pytest.mark.parametrize("mapped", [True, False])
 def test_a_windowed_run_gives_freed_large_blocks_back_at_once(mapped: bool) -> None:
-    """With ``map_large_blocks`` (a fresh process, as a run is) the blocks of about 8 MB that
-    worker threads allocate and free leave the resident memory at once; without it, after a
-    larger block was freed, they stay in the threads' heaps."""
+    """With ``map_large_blocks`` (a fresh process, as a run is) the blocks of ``MMAP_BYTES`` and
+    more that worker threads allocate and free leave the resident memory at once; without it,
+    after a larger block was freed, they stay in the threads' heaps."""
     import subprocess
     import sys
 

@@ -11,7 +11,7 @@ from rising; the setting stays for the process: it changes where memory comes fr
 result), and ``release()`` after each segment it reads returns the free pages of every heap
 (``malloc_trim``). Measured on the bench path windowed under a 2 GiB budget: peak RSS 430 MiB at
 100k points against 607-673 MiB before, 1347 against 1983 MiB at 1M (with the rounds' smaller
-move tables); at 20k forced windowed the 1 MiB threshold took 51-55 s against 60-70 s without. A
+move tables). A
 run that keeps its store whole does not change the allocator (there the threshold measured
 slower). Where the C library is not glibc both do nothing.
 """
@@ -21,8 +21,12 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 
-#: blocks of at least this many bytes get pages of their own in a windowed run
-MMAP_BYTES = 1 << 20
+#: blocks of at least this many bytes get pages of their own in a windowed run: above the
+#: kernel's temporaries of a block of points (2.9 MB per (8, 128, 360) float64 array: at 1 MiB
+#: each of them was fresh pages, faulted in and zeroed, and a windowed run evaluated a point 1.5-1.8
+#: times as slowly as a whole-store run, measured at 10k points on one thread), at most glibc's
+#: 32 MiB (a larger threshold is refused)
+MMAP_BYTES = 16 << 20
 _M_MMAP_THRESHOLD = -3  # glibc's mallopt parameter
 
 _libc: ctypes.CDLL | None = None
