@@ -446,14 +446,20 @@ def _windowed(monkeypatch, cache_bytes: int) -> None:
 
 @pytest.mark.parametrize(
     "case",
-    ["sum", "maxmin", "branch_change", "windup_sum", "windup_maxmin"],
+    ["sum", "maxmin", "branch_change", "windup_sum", "windup_maxmin", "binned_sum", "binned_maxmin"],
 )
 def test_a_store_evaluated_window_by_window_gives_the_same_plan(monkeypatch, case):
     """Paths of any length: a ``WindowedStore`` (candidates evaluated again per window, with a
     cache smaller than one segment here, so that every read evaluates again) must give the plan,
-    the γ map and the baselines of the whole store, also where retracts forbid γ and where a
-    wind-up seam rewrites masks."""
+    the γ map and the baselines of the whole store, also where retracts forbid γ, where a wind-up
+    seam rewrites masks (the summaries ``choose`` kept of that segment are stale: the last pass
+    reads it again) and where the map bins points (the summaries' map pieces meet in its rows)."""
     objective = "maxmin" if "maxmin" in case else "sum"
+    if case.startswith("binned"):
+        from postproc.optimise import maps
+
+        monkeypatch.setattr(maps, "MAP_ROWS", 11)  # rows of 8-9 points, across the segments' ends
+        monkeypatch.setattr(maps, "DISPLAY_COLUMNS", (4,))
     cons = Constraints(allow_branch_change=True) if case == "branch_change" else None
     tp = _windup_path() if case.startswith("windup") else wavy_path(n=90, rapid_every=30)
     cell = make_cell() if cons is None else make_cell(constraints=cons)
@@ -473,11 +479,16 @@ def test_a_store_evaluated_window_by_window_gives_the_same_plan(monkeypatch, cas
 
 
 @pytest.mark.parametrize("objective", ["sum", "maxmin"])
-def test_a_budget_below_the_whole_store_runs_in_windows_with_the_same_plan(monkeypatch, objective):
+@pytest.mark.parametrize("room", [True, False])
+def test_a_budget_below_the_whole_store_runs_in_windows_with_the_same_plan(monkeypatch, objective, room):
     """A small path under a budget its whole store does not fit (but one segment does) runs
     window by window, unrefused, and gives the whole store's plan, map and baselines; the last
-    pass evaluates only the plan's arm there."""
-    from postproc.optimise import evaluate, search, store
+    pass evaluates nothing there, or, without room for the summaries (``store.SUMMARY_BYTES``),
+    the plan's arm only."""
+    from postproc.optimise import evaluate, search, store, summary
+
+    if not room:
+        monkeypatch.setattr(summary, "SUMMARY_BYTES", 0)
 
     tp = wavy_path(n=90, rapid_every=30)
     cell = make_cell()
@@ -494,9 +505,11 @@ def test_a_budget_below_the_whole_store_runs_in_windows_with_the_same_plan(monke
 
     monkeypatch.setattr(evaluate, "evaluate_block", spied)
     win = optimise(tp, cell, objective=objective)
+    # every evaluation is of all arms, for the programme: the last pass takes the map and the
+    # baselines from what ``choose`` kept of each segment (``summary``), it evaluates nothing
     plan_arms = {int(b) // 2 for b in np.unique(win.branch)}
-    assert None in arms and set(arms) - {None} <= plan_arms
-    if objective == "sum":  # (maxmin's final paths leave the segments' windows in the cache)
+    assert None in arms and set(arms) - {None} <= (set() if room else plan_arms)
+    if objective == "sum" and not room:  # (maxmin's final paths leave the segments' windows cached)
         assert set(arms) - {None} == plan_arms
     for field in ("gamma", "q", "kappa", "branch"):
         np.testing.assert_array_equal(getattr(whole, field), getattr(win, field))

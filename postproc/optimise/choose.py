@@ -20,9 +20,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from postproc.errors import InfeasiblePoint, ResourceError, UnreachableError
-from postproc.optimise import dp, failure, heap, maps, turns
+from postproc.optimise import dp, failure, heap, maps, summary, turns
 from postproc.optimise.problem import Problem, Progress, Timings, report, segment_message
-from postproc.optimise.store import CandidateStore, merged_run_bytes
+from postproc.optimise.store import SUMMARY_CELLS, CandidateStore, merged_run_bytes
+from postproc.optimise.summary import Summaries, Version
 
 PENALTY = 1e-4  # |Δγ| penalty per grid step, as a fraction of the median feasible κ
 
@@ -91,13 +92,15 @@ def choose(
     warnings: tuple[str, ...] = (),
     timings: Timings | None = None,
     progress: Progress | None = None,
+    summaries: Summaries | None = None,
 ) -> Choice:
     """Solve every segment ``segs`` (the programme's ranges) for every live branch (the distinct
     ones only: a wrist twin with the same feasibility and masks has the same optimum), then pick
     the branch per segment or for the whole path. ``solved``: results of earlier calls by ``(lo,
     hi, branch)``, reused and added to (the safe-motion rounds solve mostly the same segments
-    again). Raises ``UnreachableError`` (with ``warnings`` in its failure plan) when no branch
-    serves."""
+    again). ``summaries`` (a windowed store): what the last pass needs of each segment read here
+    is kept there (``summary``), so that the last pass does not evaluate it again. Raises
+    ``UnreachableError`` (with ``warnings`` in its failure plan) when no branch serves."""
     timings = Timings() if timings is None else timings
     t0 = time.perf_counter()
     st = store
@@ -114,6 +117,8 @@ def choose(
     keep = set(segs)
     for key in [key for key in memo if (key[0], key[1]) not in keep]:
         del memo[key]
+    if summaries is not None:
+        summaries.keep_only(keep)
     def solve(part: list[int]) -> tuple[Jobs, dict[tuple[int, int], int], list[Result], Solved]:
         # segment by segment (each segment's candidates read once: a windowed store evaluates
         # them again), the programmes in batches of at most SOLVE_CELLS (point, γ) cells: the
@@ -128,9 +133,13 @@ def choose(
         todo: list[tuple[int, int]] = []
         data: list[tuple[NDArray[np.float32], NDArray[np.unsignedinteger]]] = []
         cells = 0
+        # windows whose summaries wait for their programmes: (segment, first point, window,
+        # store version, {live branch: the branch whose programme serves it})
+        waiting: list[tuple[int, int, CandidateStore, Version, dict[int, int]]] = []
+        held = 0  # their cells
 
         def flush() -> None:
-            nonlocal cells
+            nonlocal cells, held
             for job, (v, pth, rch) in zip(
                 todo, dp.solve_many(data, problem.D, penalty, problem.objective), strict=True
             ):
@@ -142,8 +151,18 @@ def choose(
             todo.clear()
             data.clear()
             cells = 0
+            if summaries is not None:
+                for si, off, w, version, serves in waiting:
+                    lo, hi = segs[si]
+                    got = {b: (u, _result(si, u)[2]) for b, u in serves.items()}
+                    summaries.add(lo, hi, version, summary.summarise(problem, w, off, lo, hi, got))
+                waiting.clear()
+                held = 0
             if problem.windowed:
                 heap.release()  # the batch's arrays, freed
+
+        def _result(si: int, b: int) -> Result:
+            return new[si, b] if (si, b) in new else memo[(*segs[si], b)]
 
         for si in part:
             lo, hi = segs[si]
@@ -162,10 +181,17 @@ def choose(
                 continue
             # the branches feasible somewhere on the segment (the others have no plan on it:
             # value −inf, as their programme would give), kept in the memo under branch −1
-            off, w = st.window(lo, hi, keep=False)  # read once (a windowed store: evaluated now)
+            size = (hi - lo) * problem.M
+            if waiting and held + size > SUMMARY_CELLS:
+                flush()  # the waiting windows' summaries, before this window is evaluated
+            version = summaries.store.version() if summaries is not None else (0, 0)
+            # read once (a windowed store: evaluated now, with one arm's joint values for the
+            # summaries' min-motion baseline)
+            off, w = st.window(lo, hi, keep=False, one_q=summaries is not None)
             a, z = lo - off, hi - off
             live = w.alive_in(a, z)
             lives[lo, hi, -1] = (0.0, None, np.asarray(live, dtype=np.uint8))
+            serves: dict[int, int] = {}  # live branch -> the branch whose programme serves it
             for b in np.flatnonzero(live).tolist():
                 t = b - 1
                 if (
@@ -174,23 +200,26 @@ def choose(
                     and np.array_equal(w.feasible(b, a, z), w.feasible(t, a, z))
                     and np.array_equal(w.masks(b, a, z), w.masks(t, a, z))
                 ):
-                    twins[si, b] = t
+                    twins[si, b] = serves[b] = t
                 else:
                     uniq.append(b)
+                    serves[b] = b
             for b in uniq:
                 uniq_jobs.append((si, b))
                 if (lo, hi, b) in memo:
                     continue
-                size = (hi - lo) * problem.M
                 if todo and cells + size > SOLVE_CELLS:
                     flush()
                 todo.append((si, b))
                 data.append((w.kappa(b, a, z), w.masks(b, a, z)))
                 cells += size
-            if problem.windowed:
+            if summaries is not None:
+                waiting.append((si, off, w, version, serves))
+                held += size
+            elif problem.windowed:
                 del w
                 heap.release()  # the segment's window, freed: its pages back to the system
-        if todo:
+        if todo or waiting:
             flush()
         results = [new[job] if job in new else memo[(*segs[job[0]], job[1])] for job in uniq_jobs]
         return uniq_jobs, twins, results, lives

@@ -176,11 +176,13 @@ class WindowedStore(CandidateStore):
 
     # -- windows ------------------------------------------------------------------------------
     def window(
-        self, lo: int, hi: int, q_arm: int | None = None, keep: bool = True, arm_only: bool = False
+        self, lo: int, hi: int, q_arm: int | None = None, keep: bool = True, arm_only: bool = False,
+        one_q: bool = False,
     ) -> tuple[int, CandidateStore]:
         """``(first point, store)`` of a window that holds points lo..hi: a cached one, or lo..hi
         evaluated now (with the joint values of arm ``q_arm`` in its ``q_cache`` while they fit
-        ``store.Q_CACHE_BYTES``; kept in the cache unless ``keep`` is False: read once).
+        ``store.Q_CACHE_BYTES``, or with ``one_q`` those of the first live arm; kept in the cache
+        unless ``keep`` is False: read once).
         ``arm_only``: only arm ``q_arm``'s two branches are read (the last pass): only they are
         evaluated, the window is not cached, and the other branches read as unreachable."""
         with self._lock:
@@ -191,11 +193,18 @@ class WindowedStore(CandidateStore):
         p = self._problem
         arm = q_arm if arm_only else None
         keep = keep and arm is None
-        w = CandidateStore(hi - lo, self.M, self.mask_dtype, p.share_masks)
+        # with ``one_q`` the joint values of one arm fit (the first to arrive: the other arms'
+        # blocks find the budget spent), as ``store.SEGMENT_BYTES_PER_CELL`` counts them
+        budget = 24 * (hi - lo) * self.M if one_q else None
+        w = CandidateStore(hi - lo, self.M, self.mask_dtype, p.share_masks, q_budget=budget)
         for blo in range(lo, hi, p.block):
             out = evaluate_block(p, blo, min(hi, blo + p.block), arm=arm)
             res = out.result
-            q = {q_arm: out.q32[q_arm]} if q_arm in out.q32 else None
+            q: dict[int, NDArray[np.float32]] | None
+            if one_q:
+                q = out.q32
+            else:
+                q = {q_arm: out.q32[q_arm]} if q_arm in out.q32 else None
             w.put(blo - lo, out.hi - lo, res.reason, res.arm_kappa, out.masks, q, out.feasible)
         with self._lock:
             for j, why in self._forbids:
@@ -221,6 +230,17 @@ class WindowedStore(CandidateStore):
             for key in drop:
                 del self._windows[key]
         return lo, w
+
+    def version(self) -> tuple[int, int]:
+        """The writes recorded so far: ``(forbidden points, mask edits)`` (``changed_since``)."""
+        with self._lock:
+            return len(self._forbids), len(self._edits)
+
+    def changed_since(self, version: tuple[int, int], lo: int, hi: int) -> bool:
+        """Whether a write recorded after ``version`` touches points lo..hi."""
+        with self._lock:
+            forbids, edits = self._forbids[version[0] :], self._edits[version[1] :]
+        return any(lo <= j < hi for j, _ in forbids) or any(a < hi and lo < z for _, a, z, _ in edits)
 
     def forbid(self, j: int, reason: NDArray[np.uint8]) -> None:
         with self._lock:

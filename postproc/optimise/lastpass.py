@@ -1,7 +1,9 @@
 """The last read of the candidates (docs/method.md §5.5, §6): segment by segment in path order,
 the γ map's rows of the plan's branch and the baselines' programmes, so that each segment's
 candidates are read once (a ``WindowedStore`` evaluates each segment once here, on the worker
-threads, instead of once for the map and once more for the baselines).
+threads, instead of once for the map and once more for the baselines). A windowed run's segments
+whose ``summary.SegmentSummary`` ``choose`` kept (taken when it read them for the programme) are
+not read at all: their map pieces and baseline paths come from there.
 
 ``last_pass(problem, store, choice, final) -> LastPass``: the γ map (``maps.GammaMap``, folded
 chunk by chunk as the segments arrive: κ and reason codes of the plan's branch, "joint step"
@@ -25,6 +27,7 @@ from postproc.optimise.choose import Choice, FinalPaths
 from postproc.optimise.plan import Baseline, GammaMap, Reason
 from postproc.optimise.problem import Problem, Progress, Timings, report
 from postproc.optimise.store import CandidateStore
+from postproc.optimise.summary import Summaries
 
 F32 = NDArray[np.float32]
 U8 = NDArray[np.uint8]
@@ -42,15 +45,14 @@ class LastPass:
 @dataclass(frozen=True)
 class _Segment:
     """What one segment gives: the baselines' grid paths over its points ``lo..hi``, and the
-    map's rows of its own points ``a..hi`` (``a = lo + 1`` where it shares its first point with
+    map's pieces of its own points ``a..hi`` (``a = lo + 1`` where it shares its first point with
     the segment before, whose row that point is)."""
 
     lo: int
     a: int
     hi: int
-    paths: tuple[I64, ...]
-    kappa: F32
-    reason: U8
+    paths: tuple[NDArray[np.signedinteger], ...]
+    pieces: list[maps.Piece]
 
 
 def last_pass(
@@ -62,9 +64,11 @@ def last_pass(
     *,
     timings: Timings | None = None,
     progress: Progress | None = None,
+    summaries: Summaries | None = None,
 ) -> LastPass:
     """See the module docstring; ``plan_branch (N,)`` the plan's branch per point (the baselines'
-    joint values are on it); ``progress("baselines", done, total)`` per segment."""
+    joint values are on it); ``progress("baselines", done, total)`` per segment; ``summaries``
+    those ``choose`` kept (a windowed run)."""
     t0 = time.perf_counter()
     segs, br = choice.segs, choice.branch
     n, M = problem.n, problem.M
@@ -76,26 +80,30 @@ def last_pass(
         # a segment sharing its first point with the one before (a reconfiguration point) starts
         # there in its departure state: the rows keep the arrival of the segment before
         a = lo + int(si > 0 and lo < segs[si - 1][1])
+        kept = None if summaries is None else summaries.get(lo, hi, b)
+        if kept is not None:  # taken when ``choose`` read the segment: not read again
+            return _Segment(lo, a, hi, kept.paths, kept.pieces(n, first=a == lo))
         # read once (not cached), and only the plan's arm: a windowed store evaluates that alone
         off, w = store.window(lo, hi, q_arm=b // 2, keep=False, arm_only=True)
         got = base_mod.segment_paths(problem, w, off, b, lo, hi)
         kap = w.kappa(b, a - off, hi - off)  # (L, M), NaN where infeasible
         rea = w.reasons(a - off, hi - off)[b]
         step = (rea == Reason.FEASIBLE) & ~final.reach_rows(a, hi)
-        return _Segment(lo, a, hi, got, kap, np.where(step, np.uint8(Reason.JOINT_STEP), rea))
+        rc = np.where(step, np.uint8(Reason.JOINT_STEP), rea)
+        return _Segment(lo, a, hi, got, [maps.map_piece(n, M, a, kap, rc)])
 
-    def chunks(pool: ThreadPoolExecutor) -> Iterator[tuple[int, F32, U8]]:
+    def pieces(pool: ThreadPoolExecutor) -> Iterator[maps.Piece]:
         for done, seg in enumerate(_in_order(pool, one, range(len(segs)), ahead=problem.threads + 1)):
             o = seg.a - seg.lo
             for name, pth in zip(base_mod.NAMES, seg.paths, strict=True):
                 paths[name][seg.a : seg.hi] = pth[o:]
             report(progress, "baselines", done + 1, len(segs))
-            yield seg.a, seg.kappa, seg.reason
+            yield from seg.pieces
             if problem.windowed:
                 heap.release()  # the segment's window, freed: its pages back to the system
 
     with ThreadPoolExecutor(max_workers=problem.threads) as pool:
-        gmap = maps.map_of_chunks(n, M, chunks(pool))
+        gmap = maps.map_of_pieces(n, M, pieces(pool))
     bases = base_mod.from_paths(problem, paths, plan_branch)
     if timings is not None:
         timings.tick("baselines", t0)

@@ -14,7 +14,9 @@ time, so its peak beyond the result is O(CHUNK × M).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -149,9 +151,101 @@ def gamma_map(store: CandidateStore, branch: NDArray[np.int64], reach_rows: Reac
 def map_of_chunks(n: int, m: int, chunks: Iterable[tuple[int, F32, U8]]) -> GammaMap:
     """The ``GammaMap`` of ``n`` points on ``m`` γ values folded from ``chunks`` ``(first point,
     kappa (L, m) float32, reason (L, m) uint8)``, in order and covering 0..n, "joint step" already
-    set in the reasons: for a stage that reads the store itself (``lastpass``, which reads each
-    segment once for the map and the baselines)."""
+    set in the reasons: for a stage that reads the store itself."""
     return _build(n, m, chunks)
+
+
+@dataclass(frozen=True)
+class Piece:
+    """Points ``a..z-1`` of the γ map of a path of ``n`` points folded into its rows ``i0..i0+K-1``
+    (the rows that meet them; a row at either end may hold other points too, which another piece
+    folds): ``kappa (K, M)`` float32 the smallest κ per row and γ, ``held (K, M)`` uint8 reason
+    codes (a map of one row per point) or their ranks (a binned map), and the counts that stay
+    exact over the cells (``_Tally``). Pieces of consecutive points combine into the map in
+    ``map_of_pieces``: a stage may fold a part of the map before it knows which pieces the map
+    takes (``summary``: every branch of a segment, while its candidates are read)."""
+
+    n: int
+    a: int
+    z: int
+    i0: int
+    kappa: F32
+    held: U8
+    counts: I64
+    not_evaluated: int
+    kappa_lo: float
+    kappa_hi: float
+    dead: I64
+    dead_counts: NDArray[np.int32]
+
+    def nbytes(self) -> int:
+        return int(self.kappa.nbytes + self.held.nbytes + self.dead.nbytes + self.dead_counts.nbytes)
+
+
+def _edges(n: int) -> I64:
+    """``map_point_edges(n)``, computed once per path length and setting (read only)."""
+    return _edges_of(n, MAP_ROWS, DISPLAY_COLUMNS)
+
+
+@functools.lru_cache(maxsize=8)
+def _edges_of(n: int, rows: int, columns: tuple[int, ...]) -> I64:
+    edges = map_point_edges(n)
+    edges.setflags(write=False)
+    return edges
+
+
+def map_piece(n: int, m: int, a: int, kc: F32, rc: U8) -> Piece:
+    """The ``Piece`` of points ``a .. a + L - 1`` of a path of ``n`` points: ``kc (L, m)`` κ and
+    ``rc (L, m)`` reason codes, "joint step" already set."""
+    z = a + kc.shape[0]
+    if rc.shape != kc.shape or kc.shape[1:] != (m,) or a < 0 or z > n:
+        raise ValueError(f"map chunk of points {a}..{z - 1}: expected {m} γ values within 0..{n - 1}")
+    if np.any(rc >= len(REASONS)):
+        raise ValueError(f"map reason of points {a}..{z - 1} holds codes outside 0..{len(REASONS) - 1}")
+    edges = _edges(n)
+    tally = _Tally()
+    tally.add(a, kc, rc)
+    if edges.size - 1 == n:  # a row per point: the chunk is its rows
+        i0, kr, rr = a, np.asarray(kc, dtype=np.float32), np.asarray(rc, dtype=np.uint8)
+    else:
+        i0 = int(np.searchsorted(edges, a, side="right")) - 1  # the row holding point a
+        i1 = int(np.searchsorted(edges, z, side="left"))  # rows i0..i1-1 meet a..z-1
+        kr, rr = _fold(kc, np.take(_REASON_RANK, rc), np.maximum(edges[i0:i1], a) - a)
+    empty = np.zeros((0, len(REASONS)), dtype=np.int32)
+    return Piece(
+        n=n, a=a, z=z, i0=i0, kappa=kr, held=rr, counts=tally.counts, not_evaluated=tally.not_evaluated,
+        kappa_lo=float(tally.lo), kappa_hi=float(tally.hi),
+        dead=np.concatenate(tally.dead) if tally.dead else np.zeros(0, dtype=np.int64),
+        dead_counts=np.concatenate(tally.dead_counts) if tally.dead_counts else empty,
+    )
+
+
+def map_of_pieces(n: int, m: int, pieces: Iterable[Piece]) -> GammaMap:
+    """The ``GammaMap`` of ``n`` points on ``m`` γ values from ``pieces`` (``map_piece``) in
+    order and covering 0..n: the same map as the chunks of those points would give."""
+    edges = _edges(n)
+    rows = edges.size - 1
+    whole = rows == n  # a row per point: the pieces are the map
+    kappa = np.full((rows, m), np.nan, dtype=np.float32)  # (K, M)
+    held = np.zeros((rows, m), dtype=np.uint8)  # (K, M) reason codes (whole) or their ranks (binned)
+    tally = _Tally()
+    done = 0
+    for pc in pieces:
+        if pc.a != done or pc.n != n or pc.kappa.shape[1:] != (m,):
+            raise ValueError(
+                f"map chunk of points {pc.a}..{pc.z - 1}: expected point {done} on, {m} γ values"
+            )
+        done = pc.z
+        tally.join(pc)
+        i1 = pc.i0 + pc.kappa.shape[0]
+        if whole:
+            kappa[pc.i0 : i1], held[pc.i0 : i1] = pc.kappa, pc.held
+            continue
+        np.fmin(kappa[pc.i0 : i1], pc.kappa, out=kappa[pc.i0 : i1])  # a row split between pieces
+        np.maximum(held[pc.i0 : i1], pc.held, out=held[pc.i0 : i1])
+    if done != n:
+        raise ValueError(f"the map's chunks cover points 0..{done - 1} of {n}")
+    return tally.map(kappa, held if whole else np.take(_RANK_TO_CODE, held), edges)
 
 
 def full_map(kappa: NDArray[np.floating[Any]], reason: NDArray[np.integer[Any]]) -> GammaMap:
@@ -172,33 +266,8 @@ def empty_map(m: int) -> GammaMap:
 
 def _build(n: int, m: int, chunks: Iterable[tuple[int, F32, U8]]) -> GammaMap:
     """Fold the chunks ``(first point, kappa (L, M), reason (L, M))``, in order and covering
-    0..n, into the rows of ``map_point_edges(n)`` and the exact counts."""
-    edges = map_point_edges(n)
-    rows = edges.size - 1
-    whole = rows == n  # a row per point: the chunks are the map
-    kappa = np.full((rows, m), np.nan, dtype=np.float32)  # (K, M)
-    held = np.zeros((rows, m), dtype=np.uint8)  # (K, M) reason codes (whole) or their ranks (binned)
-    tally = _Tally()
-    done = 0
-    for a, kc, rc in chunks:
-        z = a + kc.shape[0]
-        if a != done or rc.shape != kc.shape or kc.shape[1:] != (m,):
-            raise ValueError(f"map chunk of points {a}..{z - 1}: expected point {done} on, {m} γ values")
-        if np.any(rc >= len(REASONS)):
-            raise ValueError(f"map reason of points {a}..{z - 1} holds codes outside 0..{len(REASONS) - 1}")
-        done = z
-        tally.add(a, kc, rc)
-        if whole:
-            kappa[a:z], held[a:z] = kc, rc
-            continue
-        i0 = int(np.searchsorted(edges, a, side="right")) - 1  # the row holding point a
-        i1 = int(np.searchsorted(edges, z, side="left"))  # rows i0..i1-1 meet a..z-1
-        kr, rr = _fold(kc, np.take(_REASON_RANK, rc), np.maximum(edges[i0:i1], a) - a)
-        np.fmin(kappa[i0:i1], kr, out=kappa[i0:i1])  # a row split between chunks: both halves
-        np.maximum(held[i0:i1], rr, out=held[i0:i1])
-    if done != n:
-        raise ValueError(f"the map's chunks cover points 0..{done - 1} of {n}")
-    return tally.map(kappa, held if whole else np.take(_RANK_TO_CODE, held), edges)
+    0..n, into the rows of ``map_point_edges(n)`` and the exact counts (piece by piece)."""
+    return map_of_pieces(n, m, (map_piece(n, m, a, kc, rc) for a, kc, rc in chunks))
 
 
 class _Tally:
@@ -228,6 +297,15 @@ class _Tally:
             self.dead.append(a + dead)
             per = [np.count_nonzero(sub == c, axis=1) for c in range(len(REASONS))]
             self.dead_counts.append(np.stack(per, axis=1).astype(np.int32))  # (P, R)
+
+    def join(self, pc: Piece) -> None:
+        """Count a piece's points (its counts, made by ``add``)."""
+        self.counts = self.counts + pc.counts
+        self.not_evaluated += pc.not_evaluated
+        self.lo, self.hi = min(self.lo, pc.kappa_lo), max(self.hi, pc.kappa_hi)
+        if pc.dead.size:
+            self.dead.append(pc.dead)
+            self.dead_counts.append(pc.dead_counts)
 
     def map(self, kappa: F32, reason: U8, edges: I64) -> GammaMap:
         """The ``GammaMap`` of the rows ``kappa``, ``reason`` over ``edges`` with these counts."""

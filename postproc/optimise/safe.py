@@ -30,6 +30,7 @@ from postproc.optimise.lastpass import last_pass
 from postproc.optimise.plan import Plan, Transition
 from postproc.optimise.problem import Problem, Progress, Timings
 from postproc.optimise.store import CandidateStore
+from postproc.optimise.summary import Summaries
 
 MAX_ROUNDS = 12
 SMALL_ROUNDS = 2  # rounds that drop reorientations too small to be worth their moves
@@ -60,11 +61,13 @@ def plan_motion(
     timings: Timings | None = None,
     progress: Progress | None = None,
     solved: choose.Solved | None = None,
+    summaries: Summaries | None = None,
 ) -> SafeMotion:
     """The rounds of the module docstring: ``choose`` -> ``choose.final_paths`` -> ``assemble.rows``
     -> ``assemble.build_transitions`` -> ``assemble.assemble`` -> the motion check, until the moves
     between the CL motions are safe or nothing more can be dropped. ``solved``: segments already
-    solved on the store as it is (``collide.avoid``'s last round), not solved again."""
+    solved on the store as it is (``collide.avoid``'s last round), not solved again;
+    ``summaries``: where ``choose`` keeps what the last pass needs (a windowed run)."""
     timings = Timings() if timings is None else timings
     warnings = list(problem.warnings)
     soft = set(problem.candidates.tolist())
@@ -84,7 +87,8 @@ def plan_motion(
             solved.clear()
             edits = store.mask_edits
         choice = choose.choose(
-            problem, store, segs, solved, warnings=tuple(warnings), timings=timings, progress=progress
+            problem, store, segs, solved, warnings=tuple(warnings), timings=timings, progress=progress,
+            summaries=summaries,
         )
         t0 = time.perf_counter()
         final = choose.final_paths(problem, store, choice)
@@ -94,7 +98,9 @@ def plan_motion(
         for _ in range(collide.MAX_ROUNDS):  # other segments than collide.avoid solved may collide
             if not collide.recheck(problem, store, rows, final.path, solved, timings):
                 break
-            choice = choose.choose(problem, store, segs, solved, warnings=tuple(warnings), timings=timings)
+            choice = choose.choose(
+                problem, store, segs, solved, warnings=tuple(warnings), timings=timings, summaries=summaries
+            )
             final = choose.final_paths(problem, store, choice)
             rows = assemble.rows(problem, store, choice, final, tuple(warnings), timings.seconds)
         base: Plan | None = None  # this round's plan; only its moves change in the loop below
@@ -160,11 +166,13 @@ def finish(
     *,
     timings: Timings | None = None,
     progress: Progress | None = None,
+    summaries: Summaries | None = None,
 ) -> Plan:
     """The final ``Plan`` (docs/method.md §6, §8): the whole program checked once (before the last pass:
     its move table and the pass's windows are not held together), the warnings of
     the kept-continuous points and of the joint steps, the baselines on the final segments, the
-    motion summary with the cycle times; raises ``UnsafeMotionError`` when the checker refuses."""
+    motion summary with the cycle times (``summaries``: what ``choose`` kept for the last pass);
+    raises ``UnsafeMotionError`` when the checker refuses."""
     timings = Timings() if timings is None else timings
     plan, dropped, soft, levels = motion.plan, motion.dropped, motion.soft, motion.levels
     warnings = list(motion.warnings)
@@ -189,7 +197,8 @@ def finish(
     timings.tick("check", t0)
     # the γ map and the baselines, each segment's candidates read once
     last = last_pass(
-        problem, store, choice, motion.final, plan.branch.astype("int64"), timings=timings, progress=progress
+        problem, store, choice, motion.final, plan.branch.astype("int64"), timings=timings, progress=progress,
+        summaries=summaries,
     )
     t0 = time.perf_counter()
     plan = dataclasses.replace(plan, gamma_map=last.gamma_map, baselines=last.baselines)

@@ -46,6 +46,7 @@ from postproc.optimise import assemble, collide, evaluate, safe
 from postproc.optimise.choose import PENALTY as PENALTY  # re-exported
 from postproc.optimise.plan import Plan
 from postproc.optimise.problem import Timings, build_problem
+from postproc.optimise.summary import Summaries
 from postproc.robot.model import Cell
 from postproc.threads import configured_threads
 
@@ -103,7 +104,11 @@ def optimise(
     store = evaluate.evaluate(problem, timings, progress)
     evaluate.forbid_unsafe_retracts(problem, store, timings)
     avoided, solved = collide.avoid(problem, store, timings)  # the lazy collision rounds (none: no obstacles)
-    motion = safe.plan_motion(problem, store, timings=timings, progress=progress, solved=solved)
+    # a windowed store: the last pass's needs taken while ``choose`` reads each segment
+    summaries = Summaries(store) if isinstance(store, evaluate.WindowedStore) else None
+    motion = safe.plan_motion(
+        problem, store, timings=timings, progress=progress, solved=solved, summaries=summaries
+    )
     solved.clear()  # the programmes' results (paths, reachable γ) are not held through the last stage
-    plan = safe.finish(problem, store, motion, timings=timings, progress=progress)
+    plan = safe.finish(problem, store, motion, timings=timings, progress=progress, summaries=summaries)
     return collide.with_summary(plan, avoided)

@@ -50,9 +50,17 @@ WINDOW_CACHE_BYTES = 64 << 20
 #: --scale 100000,200000 --budget-gib 2``, see docs/method.md §5.5).
 OTHER_BYTES_PER_CELL_WINDOWED = 1
 #: Working memory per (point, γ) cell of a segment being read, beyond its candidates: the
-#: programme's (κ copies, padded batch, back-pointers, reach: 16 bytes) or the last pass's (the
-#: window's joint values of one arm 24, the map's rows of the segment 6).
-SEGMENT_BYTES_PER_CELL = 32
+#: programme's (κ copies, padded batch, back-pointers, reach: 16 bytes) and the joint values of one
+#: arm that its window keeps for the min-motion baseline (24: ``choose`` takes the baselines and
+#: the γ map's part in the same read, ``summary``; the other arms' are computed again).
+SEGMENT_BYTES_PER_CELL = 40
+#: (point, γ) cells of windows a worker of a windowed run holds until their programmes are solved
+#: (the summaries need the results: ``choose`` solves several short segments in one batch).
+SUMMARY_CELLS = 1 << 20
+#: Most bytes of the summaries a windowed run keeps for its last pass (``summary.Summaries``: each
+#: live branch's part of the γ map, at most ``maps.MAP_ROWS`` rows, and the baselines' paths); the
+#: segments beyond it are read again by the last pass.
+SUMMARY_BYTES = 128 << 20
 #: the window store of a windowed run keeps no joint-value cache of its own (the windows do)
 WINDOWED_BASE_BYTES = 400 << 20
 
@@ -99,16 +107,20 @@ def estimate_bytes(
 ) -> int:
     """Memory an optimisation of ``n`` points on an ``M``-value γ grid needs at most (bytes): the
     store with every arm alive kept whole (``store_bytes``) and ``OTHER_BYTES_PER_CELL`` or, with
-    ``windows``, the window cache, one segment of ``longest`` points (default ``n``) per worker
-    thread (``segment_bytes``) and ``OTHER_BYTES_PER_CELL_WINDOWED``; in both the γ map of
+    ``windows``, the window cache, one segment of ``longest`` points (default ``n``; at least
+    ``SUMMARY_CELLS``) per worker thread (``segment_bytes``), the summaries (``SUMMARY_BYTES`` at
+    most) and ``OTHER_BYTES_PER_CELL_WINDOWED``; in both the γ map of
     ``map_rows`` rows (default ``n``), ``POINT_BYTES`` per point and the fixed memory."""
     n, M = int(n), int(M)
     rows = n if map_rows is None else min(n, int(map_rows))
     fixed = rows * M * MAP_BYTES_PER_CELL + n * POINT_BYTES
     if windows:
         longest = n if longest is None else longest
-        work = WINDOW_CACHE_BYTES + max(1, threads) * segment_bytes(longest, M, mask_dtype, share_masks)
-        return work + n * M * OTHER_BYTES_PER_CELL_WINDOWED + fixed + WINDOWED_BASE_BYTES
+        held = min(n, max(longest, SUMMARY_CELLS // max(1, M)))  # points of windows per worker
+        work = WINDOW_CACHE_BYTES + max(1, threads) * segment_bytes(held, M, mask_dtype, share_masks)
+        # the summaries: each live branch's part of the γ map (every branch alive), at most
+        summaries = min(SUMMARY_BYTES, 8 * rows * M * MAP_BYTES_PER_CELL)
+        return work + summaries + n * M * OTHER_BYTES_PER_CELL_WINDOWED + fixed + WINDOWED_BASE_BYTES
     return store_bytes(n, M, mask_dtype, share_masks) + n * M * OTHER_BYTES_PER_CELL + fixed + BASE_BYTES
 
 
@@ -149,7 +161,10 @@ def longest_segment(
 class CandidateStore:
     """κ, reasons and masks of an N × M γ grid, 8 branches (4 arm solutions × wrist flip)."""
 
-    def __init__(self, n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool) -> None:
+    def __init__(
+        self, n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool,
+        q_budget: int | None = None,
+    ) -> None:
         self.n, self.M = n, M
         self.mask_dtype = mask_dtype
         self.share_masks = share_masks
@@ -161,7 +176,7 @@ class CandidateStore:
         #: they fit ``Q_CACHE_BYTES`` so that the min-motion baseline needs no second IK pass;
         #: the flipped twin's joint steps are the same (A4, A6 modulo 2π, |ΔA5| = |Δ(−A5)|).
         self.q_cache: list[NDArray[np.float32] | None] = [None] * 4
-        self._q_budget = Q_CACHE_BYTES if share_masks else 0
+        self._q_budget = (Q_CACHE_BYTES if q_budget is None else q_budget) if share_masks else 0
         self._alive = np.zeros(8, dtype=bool)  # branches with a feasible candidate (``put``)
         self.mask_edits = 0  # how often ``set_masks`` changed masks (results solved before are stale)
 
@@ -235,12 +250,14 @@ class CandidateStore:
 
     # -- reading ------------------------------------------------------------------------------
     def window(
-        self, lo: int, hi: int, q_arm: int | None = None, keep: bool = True, arm_only: bool = False
+        self, lo: int, hi: int, q_arm: int | None = None, keep: bool = True, arm_only: bool = False,
+        one_q: bool = False,
     ) -> tuple[int, CandidateStore]:
         """``(first point, store)`` of a store that holds points lo..hi, read with indices less
         that first point: this store itself (a ``WindowedStore`` evaluates a window; ``q_arm``
-        asks it to keep that arm's joint values in the window's ``q_cache``, ``keep`` False:
-        not cached, read once; ``arm_only``: only arm ``q_arm``'s branches are read)."""
+        asks it to keep that arm's joint values in the window's ``q_cache``, ``one_q`` those of
+        the first live arm, ``keep`` False: not cached, read once; ``arm_only``: only arm
+        ``q_arm``'s branches are read)."""
         return 0, self
 
     def reasons(self, lo: int, hi: int) -> NDArray[np.uint8]:
