@@ -179,3 +179,44 @@ def test_the_rounds_time_counts_what_the_programme_counts_once(free, monkeypatch
     assert plan.collision["rounds"] >= 2
     assert plan.stage_seconds["dp"] >= 1000.0 * plan.collision["rounds"]
     assert 0 <= plan.stage_seconds["collide_dp"] < 1000.0
+
+
+def test_the_next_choice_checked_is_the_stiffest_gamma_left_and_returned_only_where_it_collides(free):
+    # after marking the intervals around a plan's colliding choices, ``mark`` checks the γ the next
+    # programme would most likely take there (the branch's stiffest γ left) as ``find`` checks a
+    # plan's pose; with a box the clearances are exact, so "collides" is clearance <= ROOM exactly
+    from postproc.optimise import collide, evaluate
+    from postproc.optimise.problem import Timings, build_problem
+
+    cell0, plan0 = free
+    mid = len(plan0) // 2
+    cell = _with(make_cell(), _bracket_box(cell0, plan0.q[mid]))
+    problem = build_problem(long_path(), cell)
+    store = evaluate.evaluate(problem, Timings())
+    model = cache.model_for(cell, problem.toolpath)
+    assert model is not None
+    pts = np.arange(len(plan0), dtype=np.int64)
+    br = K.branch_index(cell.robot, plan0.q).astype(np.int64)
+    nxt = collide._next_choices(problem, store, model, pts, br)
+    best = np.array([np.nanargmax(store.kappa(b, j, j + 1)[0]) for j, b in zip(pts, br, strict=True)])
+    q = np.array([problem.ik(j, j + 1)[0][b, :, 0, g] for j, b, g in zip(pts, br, best, strict=True)])
+    clear = check_joints(model, q, exact_below=0.05).clearance
+    hit = clear <= collide.ROOM + 1e-6
+    assert 0 < hit.sum() < pts.size  # near the box only
+    np.testing.assert_array_equal(nxt.point, pts[hit])
+    np.testing.assert_array_equal(nxt.gamma, best[hit])
+    np.testing.assert_array_equal(nxt.branch, br[hit])
+    assert not nxt.move.any()
+
+
+def test_checking_the_next_choices_keeps_the_plan_and_never_adds_a_round(free, monkeypatch):
+    from postproc.optimise import collide
+
+    cell0, plan0 = free
+    cell = _with(make_cell(), _bracket_box(cell0, plan0.q[len(plan0) // 2]))
+    ahead = optimise(long_path(), cell)
+    monkeypatch.setattr(collide, "PREDICT", 0)
+    plain = optimise(long_path(), cell)
+    for field in ("gamma", "q", "kappa"):
+        np.testing.assert_array_equal(getattr(ahead, field), getattr(plain, field))
+    assert ahead.collision["rounds"] <= plain.collision["rounds"]

@@ -14,7 +14,9 @@ optimisation, and almost all of them are far from where the plan goes. So the ch
    whole colliding interval is marked at once; those candidates get ``Reason.COLLISION`` in the
    store (the DP never picks them again, the γ map shows them, ``UnreachableError`` names them);
    a move that collides between two clear poses marks both its poses, in a wider band of γ each
-   time the same move is found again;
+   time the same move is found again; then the γ the next programme would most likely take at
+   those points (the branch's stiffest γ left, ``PREDICT``) is checked as a plan's pose is, and
+   where it collides its interval is marked too, which saves a round;
 4. the affected segments are solved again, until the plan is clear. After ``FULL_AFTER`` rounds
    the colliding points are checked at every γ and branch; a plan still colliding after
    ``MAX_ROUNDS`` is refused (``UnreachableError``, naming the points and the objects).
@@ -70,6 +72,12 @@ I64 = NDArray[np.int64]
 WINDOW = 12  # γ values checked on each side of a colliding choice per step
 FULL_AFTER = 6  # from this round on, colliding points are checked at every γ and branch
 MAX_ROUNDS = 12
+#: after marking the colliding intervals around a plan's choices, the choice the next round's
+#: programme would most likely take at each of those points (its branch's stiffest γ left) is
+#: checked as the plan's poses are (``find``), and where it collides its interval is marked too, up
+#: to this many times: on the 20k bench the next round's choice at 1 427 of the 1 570 points found
+#: again (about 150° away on the circle)
+PREDICT = 1
 DROP_ROUNDS = 2  # as ``safe.SMALL_ROUNDS``: the safe-motion stage's rounds that drop small turns
 POINT_CHUNK = 256  # CL points per batch of marks (``_forbid_cells``: 8 × M bytes each)
 #: (CL point, γ) cells per block query: bounds the joint values and capsule ends held at once
@@ -437,11 +445,14 @@ def mark(
     found: Found,
     full: bool = False,
     seen: dict[int, int] | None = None,
+    depth: int = 0,
 ) -> tuple[int, int, Counter[tuple[str, str]]]:
     """Check around every colliding choice of ``found`` and mark what collides ``Reason.COLLISION``
     in ``store``: on the choice's branch and its wrist twin, γ outwards from the choice
     (``WINDOW`` values a step, further on a side while its edge collides); ``full``: every γ and
     branch of those points. A move that collides between clear poses marks the pose it arrives at.
+    Then (``depth < PREDICT``) the next choices at those points (``_next_choices``) that collide are
+    marked the same way.
     -> ``(candidates checked, candidates marked, marked per (robot part, object))``."""
     M = problem.M
     times: dict[int, int] = {} if seen is None else seen
@@ -514,7 +525,36 @@ def mark(
         rows = np.concatenate([go_l, go_r])
         rel = np.concatenate(new_rel).reshape(-1, span)
     _forbid_cells(st, M, *(np.concatenate(x) for x in zip(*cells, strict=True)))
+    if depth < PREDICT:
+        nxt = _next_choices(problem, store, model, pts, br)
+        if len(nxt):
+            c, k, p = mark(problem, store, model, nxt, seen=times, depth=depth + 1)
+            checked += c  # the predicted poses themselves are checked as the plan's are: not counted
+            colliding += k
+            pairs.update(p)
     return checked, colliding, pairs
+
+
+def _next_choices(problem: Problem, store: CandidateStore, model: CollisionModel, pts: I64, br: I64) -> Found:
+    """At the CL points ``pts (P,)`` whose choice on branch ``br (P,)`` was found colliding and
+    marked, the stiffest γ left on that branch (where the next programme most often goes: the
+    plan's other side of the circle), checked as ``find`` checks the plan's poses (``_pose_clearance``,
+    at most ``ROOM``: colliding) -> those that collide, as a ``Found`` of poses."""
+    kap = np.stack([store.kappa(b, j, j + 1)[0] for j, b in zip(pts.tolist(), br.tolist(), strict=True)])
+    has = np.isfinite(kap).any(axis=1)  # kap (P, M): NaN where not feasible, the marks included
+    pts, br, kap = pts[has], br[has], kap[has]
+    empty = np.zeros(0, dtype=np.int64)
+    if pts.size == 0:
+        return Found(empty, empty, empty, np.zeros(0, dtype=bool), empty, np.zeros((0, 6)))
+    g = np.nanargmax(kap, axis=1).astype(np.int64)
+    coeffs = kernel.linear_pose_coeffs(problem.R0[pts], problem.p[pts], problem.tcp_T_flange)  # (P, 12, 3)
+    cs = problem.cos_sin[:, g[:, None]]  # (3, P, 1)
+    q8, _ = kernel.ik_block(problem.kp, np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, cs)))
+    q = np.asarray(q8[br, :, np.arange(pts.size), 0])  # (P, 6)
+    hit = _pose_clearance(model, q) <= ROOM
+    k = int(hit.sum())
+    return Found(pts[hit], g[hit], br[hit], np.zeros(k, dtype=bool), np.full(k, -1, dtype=np.int64),
+                 np.full((k, 6), np.nan))
 
 
 def _check_rows(
