@@ -1,6 +1,8 @@
 """The collision model's fast kernels (coordinate by coordinate) give the values of their readable
-whole-array forms bit for bit: the field's and the broad phase's node lookups, the point-box
-distance and the block query's capsule motion."""
+whole-array forms: the field's and the broad phase's node lookups, the point-box distance and the
+block query's capsule motion. They sum the squares in the order numpy's einsum sums them on our
+machines (bit for bit there); a CPU whose einsum sums in another order differs in the last bit
+only, hence the tolerance of a few ulps."""
 
 from __future__ import annotations
 
@@ -32,7 +34,7 @@ def _field_bounds_reference(f: DistanceField, x: np.ndarray) -> tuple[np.ndarray
     return lower, upper
 
 
-def test_field_bounds_are_the_formulas_bit_for_bit_inside_outside_and_in_the_coarse_band() -> None:
+def test_field_bounds_are_the_formulas_inside_outside_and_in_the_coarse_band() -> None:
     mesh = trimesh.creation.torus(major_radius=0.2, minor_radius=0.06)
     f = build_field(mesh.vertices, mesh.faces, 0.01, 0.05, coarse_band=0.3)
     rng = np.random.default_rng(7)
@@ -41,10 +43,11 @@ def test_field_bounds_are_the_formulas_bit_for_bit_inside_outside_and_in_the_coa
         lower, upper = f.bounds(x)
         ref_lo, ref_hi = _field_bounds_reference(f, x.reshape(-1, 3))
         assert lower.shape == upper.shape == shape[:-1]
-        assert np.array_equal(lower.ravel(), ref_lo) and np.array_equal(upper.ravel(), ref_hi)
+        np.testing.assert_allclose(lower.ravel(), ref_lo, rtol=1e-15, atol=1e-15)
+        np.testing.assert_allclose(upper.ravel(), ref_hi, rtol=1e-15, atol=1e-15)
 
 
-def test_broad_phase_lookup_is_the_formula_bit_for_bit() -> None:
+def test_broad_phase_lookup_is_the_formula() -> None:
     rng = np.random.default_rng(8)
     grid = rng.uniform(-0.1, 1.0, (30, 20, 25)).astype(np.float32)
     U = UnionBound(U=grid, origin=np.array([-0.3, 0.1, -0.2]), h=0.04, far=0.5)
@@ -56,16 +59,17 @@ def test_broad_phase_lookup_is_the_formula_bit_for_bit() -> None:
     ii = cl.astype(np.intp)
     ref = np.where(inside, grid[ii[:, 0], ii[:, 1], ii[:, 2]] - np.linalg.norm(f - cl, axis=-1) * U.h, U.far)
     assert inside.any() and not inside.all()
-    assert np.array_equal(U.lower_bound(x), ref)
+    np.testing.assert_allclose(U.lower_bound(x), ref, rtol=1e-15, atol=1e-15)
 
 
-def test_point_box_distance_and_capsule_motion_are_the_einsums_bit_for_bit() -> None:
+def test_point_box_distance_and_capsule_motion_are_the_einsums() -> None:
     rng = np.random.default_rng(9)
     p = rng.normal(size=(3000, 7, 3))
     half = np.abs(rng.normal(size=(3000, 1, 3)))
     q = np.maximum(np.abs(p) - half, 0.0)
-    assert np.array_equal(point_box_distance(p, half), np.sqrt(np.einsum("...k,...k->...", q, q)))
+    np.testing.assert_allclose(point_box_distance(p, half), np.sqrt(np.einsum("...k,...k->...", q, q)),
+                               rtol=1e-15, atol=1e-15)
     X = rng.normal(size=(500, 11, 3))
     i, j = rng.integers(0, 500, 800), rng.integers(0, 500, 800)
     d = X[i] - X[j]
-    assert np.array_equal(_sq_dist(X, i, j), np.einsum("nkc,nkc->nk", d, d))
+    np.testing.assert_allclose(_sq_dist(X, i, j), np.einsum("nkc,nkc->nk", d, d), rtol=1e-15, atol=1e-15)
