@@ -7,11 +7,21 @@ only, hence the tolerance of a few ulps."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import trimesh
+from scipy import ndimage
 
+from postproc.collision import field as field_module
 from postproc.collision.block import _sq_dist
 from postproc.collision.broad import UnionBound
-from postproc.collision.field import SQRT3_2, DistanceField, build_field
+from postproc.collision.field import (
+    _RAY_SHIFT,
+    SQRT3_2,
+    DistanceField,
+    _inside_nodes,
+    _is_closed,
+    build_field,
+)
 from postproc.collision.geometry import point_box_distance
 
 
@@ -45,6 +55,61 @@ def test_field_bounds_are_the_formulas_inside_outside_and_in_the_coarse_band() -
         assert lower.shape == upper.shape == shape[:-1]
         np.testing.assert_allclose(lower.ravel(), ref_lo, rtol=1e-15, atol=1e-15)
         np.testing.assert_allclose(upper.ravel(), ref_hi, rtol=1e-15, atol=1e-15)
+
+
+def _field_reference(V: np.ndarray, F: np.ndarray, h: float, band: float) -> tuple[np.ndarray, np.ndarray]:
+    """``build_field``'s marked nodes and ``L`` as its module docstring reads, over whole arrays:
+    each triangle's lattice of samples (m, s, 3) rounded to its nearest node, the inside filled,
+    and scipy's distance transform of the rest less ``delta``."""
+    lo, hi = V.min(axis=0), V.max(axis=0)
+    origin = lo - band
+    shape = tuple(int(s) for s in np.floor((hi + band - origin) / h).astype(np.int64) + 2)
+    tri = V[F]
+    edges = np.linalg.norm(tri - np.roll(tri, -1, axis=1), axis=2).max(axis=1)
+    n_sub = np.maximum(1, np.ceil(edges / (0.5 * h)).astype(np.int64))
+    marked = np.zeros(shape, dtype=bool)
+    for n in np.unique(n_sub):
+        sel = tri[n_sub == n]
+        i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
+        keep = (i + j) <= n
+        u, v = (i[keep] / n)[None, :, None], (j[keep] / n)[None, :, None]
+        a = sel[:, None, 0]
+        pts = a + u * (sel[:, None, 1] - a) + v * (sel[:, None, 2] - a)
+        idx = np.clip(np.rint((pts.reshape(-1, 3) - origin) / h).astype(np.intp), 0, np.array(shape) - 1)
+        marked[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+    occupied = marked | _inside_nodes(tri, origin, h, shape) if _is_closed(F) else marked
+    delta = 0.5 * h + SQRT3_2 * h + float(np.hypot(*_RAY_SHIFT)) * h
+    L = (np.asarray(ndimage.distance_transform_edt(~occupied, sampling=h)) - delta).astype(np.float32)
+    return marked, L
+
+
+def test_field_build_is_the_formulas(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The surface marks coordinate by coordinate and the distances a slab at a time from scipy's
+    feature transform: the same nodes and the same float32 values as the whole-array forms (elementwise
+    IEEE arithmetic in the same order: no tolerance), with slabs of a few planes and a partial last one."""
+    monkeypatch.setattr(field_module, "_SLAB_NODES", 3000)
+    torus = trimesh.creation.torus(major_radius=0.2, minor_radius=0.06)
+    box = trimesh.creation.box(extents=(0.3, 0.05, 0.11))  # triangles split finely, a straight edge
+    shell = trimesh.creation.icosphere(subdivisions=2, radius=0.1)
+    shell_F = shell.faces[: len(shell.faces) // 2]  # open: no inside
+    for V, F, h, band in (
+        (torus.vertices, torus.faces, 0.01, 0.05),
+        (torus.vertices + 0.013, torus.faces, 0.0073, 0.031),
+        (box.vertices, box.faces, 0.004, 0.02),
+        (shell.vertices, shell_F, 0.006, 0.04),
+    ):
+        marked, L = _field_reference(np.asarray(V, float), np.asarray(F), h, band)
+        f = build_field(V, F, h, band)
+        assert f.closed == _is_closed(np.asarray(F))
+        np.testing.assert_array_equal(f.L, L)
+        tri = np.asarray(V, float)[np.asarray(F)]
+        np.testing.assert_array_equal(field_module._surface_nodes(tri, f.origin, h, f.shape), marked)
+        assert marked.any() and np.all(f.L[marked] < 0)  # the marked nodes: distance 0 less delta
+        c = build_field(V, F, h, band, coarse_band=3 * band)
+        assert c.coarse is not None and c.coarse.closed == f.closed
+        np.testing.assert_array_equal(c.L, L)
+        coarse_L = _field_reference(np.asarray(V, float), np.asarray(F), 4 * h, 3 * band)[1]
+        np.testing.assert_array_equal(c.coarse.L, coarse_L)
 
 
 def test_broad_phase_lookup_is_the_formula() -> None:

@@ -29,8 +29,9 @@ from numpy.typing import NDArray
 from scipy import ndimage
 
 Array = NDArray[np.float64]
-MAX_NODES = 60_000_000  # refuse grids larger than this (memory: 4 bytes per node plus EDT scratch)
+MAX_NODES = 60_000_000  # refuse grids larger than this (memory: ~20 bytes a node while built, 4 kept)
 SQRT3_2 = float(np.sqrt(3.0) / 2.0)
+_SLAB_NODES = 1 << 18  # nodes per slab of the distances from the feature transform (stays in cache)
 _RAY_SHIFT = (0.1234567e-3, 0.2345671e-3)  # × h: keeps the inside rays off vertices and edges
 
 
@@ -176,21 +177,27 @@ def _surface_nodes(tri: Array, origin: Array, h: float, shape: tuple[int, int, i
         axis=1,
     ).max(axis=1)
     n_sub = np.maximum(1, np.ceil(edges / (0.5 * h)).astype(np.int64))
-    lim = np.array(shape) - 1
+    flat_marked = marked.reshape(-1)
+    stride = (shape[1] * shape[2], shape[2], 1)
     for n in np.unique(n_sub):
         sel = tri[n_sub == n]
         i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
         keep = (i + j) <= n
-        u = (i[keep] / n)[None, :, None]
-        v = (j[keep] / n)[None, :, None]
-        pts = (
-            sel[:, None, 0]
-            + u * (sel[:, None, 1] - sel[:, None, 0])
-            + v * (sel[:, None, 2] - sel[:, None, 0])
-        )
-        idx = np.rint((pts.reshape(-1, 3) - origin) / h).astype(np.intp)
-        idx = np.clip(idx, 0, lim)
-        marked[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+        u = (i[keep] / n)[None, :]
+        v = (j[keep] / n)[None, :]
+        # coordinate by coordinate (the same values as the (m, s, 3) formula, without numpy's
+        # loops 3 elements long), the nodes as flat indices
+        flat = np.zeros((sel.shape[0], u.shape[1]), dtype=np.intp)
+        for k in range(3):
+            a = sel[:, 0, k][:, None]
+            pk = a + u * (sel[:, 1, k][:, None] - a) + v * (sel[:, 2, k][:, None] - a)
+            pk -= origin[k]
+            pk /= h
+            c = np.rint(pk).astype(np.intp)
+            np.clip(c, 0, shape[k] - 1, out=c)
+            c *= stride[k]
+            flat += c
+        flat_marked[flat.reshape(-1)] = True
     return marked
 
 
@@ -202,19 +209,23 @@ def build_field(
     *,
     coarse_band: float = 0.0,
     coarse_factor: int = 4,
+    closed: bool | None = None,
 ) -> DistanceField:
     """``vertices (nv, 3)`` m, ``faces (nf, 3)`` vertex indices, grid ``spacing`` m, ``band`` m the
     margin of the grid around the mesh's bounding box -> ``DistanceField``. With ``coarse_band >
     band`` a second field at ``coarse_factor × spacing`` reaches that far (for the fat capsules of
     the arm, whose axes stay far from the surface). Raises ``ValueError`` for an empty mesh or a
-    grid above ``MAX_NODES`` nodes (coarser spacing needed)."""
-    coarse = None
-    if coarse_band > band:
-        coarse = build_field(vertices, faces, spacing * coarse_factor, coarse_band)
+    grid above ``MAX_NODES`` nodes (coarser spacing needed). ``closed``: ``_is_closed(faces)`` if
+    the caller has it (the coarse field takes the fine one's)."""
     V = np.asarray(vertices, dtype=float)
     F = np.asarray(faces, dtype=np.int64)
     if V.ndim != 2 or V.shape[1] != 3 or F.ndim != 2 or F.shape[1] != 3 or F.shape[0] == 0:
         raise ValueError("a mesh needs vertices (n, 3) and at least one triangle (m, 3)")
+    if closed is None:
+        closed = _is_closed(F)
+    coarse = None
+    if coarse_band > band:
+        coarse = build_field(V, F, spacing * coarse_factor, coarse_band, closed=closed)
     h = float(spacing)
     lo, hi = V.min(axis=0), V.max(axis=0)
     origin = lo - band
@@ -228,13 +239,42 @@ def build_field(
         )
     tri = V[F]  # (nf, 3, 3)
     occupied = _surface_nodes(tri, origin, h, shape)
-    closed = _is_closed(F)
     if closed:
         occupied |= _inside_nodes(tri, origin, h, shape)
-    dist = ndimage.distance_transform_edt(~occupied, sampling=h)
     delta = 0.5 * h + SQRT3_2 * h + float(np.hypot(*_RAY_SHIFT)) * h
-    L = (np.asarray(dist) - delta).astype(np.float32)
+    L = _lower_bounds(occupied, h, delta)
     return DistanceField(L=L, origin=origin, h=h, lo=lo, hi=hi, delta=delta, closed=closed, coarse=coarse)
+
+
+def _lower_bounds(occupied: NDArray[np.bool_], h: float, delta: float) -> NDArray[np.float32]:
+    """``float32(d_O − delta)`` at every node, ``d_O`` the exact Euclidean distance (m) to the
+    nearest occupied node: scipy's feature transform (the nearest occupied node of each node), the
+    distances from it a slab of x planes at a time. The same values bit for bit as
+    ``distance_transform_edt(~occupied, sampling=h) − delta`` (which forms the offsets, their
+    squares and their sum as float64 arrays three times the grid's size: 60 % of its time and most
+    of its memory), in the same order: ``((h·Δi)² + (h·Δj)²) + (h·Δk)²``."""
+    ft = ndimage.distance_transform_edt(~occupied, return_distances=False, return_indices=True)
+    ft = np.asarray(ft)
+    nx, ny, nz = occupied.shape
+    L = np.empty(occupied.shape, dtype=np.float32)
+    jj = np.arange(ny, dtype=np.int32)[:, None]
+    kk = np.arange(nz, dtype=np.int32)
+    step = max(1, _SLAB_NODES // max(1, ny * nz))
+    for a in range(0, nx, step):
+        b = min(nx, a + step)
+        ii = np.arange(a, b, dtype=np.int32)[:, None, None]
+        acc = (ft[0, a:b] - ii).astype(np.float64)
+        acc *= h
+        acc *= acc
+        for axis, idx in ((1, jj), (2, kk)):
+            t = (ft[axis, a:b] - idx).astype(np.float64)
+            t *= h
+            t *= t
+            acc += t
+        np.sqrt(acc, out=acc)
+        acc -= delta
+        L[a:b] = acc
+    return L
 
 
 def _is_closed(F: NDArray[np.int64]) -> bool:

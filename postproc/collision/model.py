@@ -286,7 +286,7 @@ def _environment(cell: Cell, setup: CollisionSetup, band: float, coarse_band: fl
         return cached_field(_arr(o.vertices), _arr(o.faces), setup.resolution, band, coarse_band=coarse_band)
 
     # one mesh per worker thread (the distance transform releases the GIL; memory: one field's
-    # scratch per worker, about 40 bytes a node)
+    # scratch per worker, about 20 bytes a node)
     workers = min(configured_threads(), len(meshes))
     if workers > 1:
         with ThreadPoolExecutor(max_workers=workers) as pool:
