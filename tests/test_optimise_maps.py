@@ -270,3 +270,29 @@ def test_plot_and_preview_of_a_long_plan_are_those_of_its_whole_map(monkeypatch)
         np.testing.assert_array_equal(getattr(got, field), getattr(want, field))
     opts = {"input_name": "x.cls", "input_sha256": "0" * 64, "options": {}, "stage_seconds": {}}
     assert build_report(plan, **opts)["infeasible"] == build_report(ref, **opts)["infeasible"]
+
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(1, 300), m=st.integers(1, 9), rows=st.integers(1, 40), seed=st.integers(0, 2**32 - 1))
+def test_a_map_folded_piece_by_piece_is_the_map_of_its_chunks(n, m, rows, seed):
+    """``maps.Piece``: any split of the points into consecutive pieces, folded apart (as ``choose``
+    folds each segment of a windowed run before the plan's branch is known) and combined, gives the
+    map of the whole, rows, counts and the points without a feasible γ included."""
+    kappa, reason = random_map(n, m, seed)
+    rng = np.random.default_rng(seed)
+    cuts = np.unique(np.r_[0, np.sort(rng.integers(1, n + 1, size=rng.integers(0, 6))), n])
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(maps, "MAP_ROWS", rows)
+        mp.setattr(maps, "DISPLAY_COLUMNS", (max(1, rows // 3),))
+        ref = full_map(kappa, reason)
+        spans = zip(cuts[:-1].tolist(), cuts[1:].tolist(), strict=True)
+        pieces = [maps.map_piece(n, m, a, kappa[a:z], reason[a:z]) for a, z in spans]
+        got = maps.map_of_pieces(n, m, pieces)
+        with pytest.raises(ValueError, match="chunk"):  # out of order, or not covering the path
+            maps.map_of_pieces(n, m, pieces[::-1] if len(pieces) > 1 else [])
+    for f in dataclasses.fields(GammaMap):
+        a, b = getattr(ref, f.name), getattr(got, f.name)
+        if isinstance(a, np.ndarray):
+            np.testing.assert_array_equal(a, b)
+        else:
+            assert a == b, f.name

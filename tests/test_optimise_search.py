@@ -532,3 +532,35 @@ def test_an_unreachable_path_is_reported_the_same_from_a_windowed_store(monkeypa
     assert str(whole.value) == str(win.value)
     assert whole.value.plan is not None and win.value.plan is not None
     np.testing.assert_array_equal(whole.value.plan.gamma_map.reason, win.value.plan.gamma_map.reason)
+
+
+def test_a_summary_is_used_only_while_the_store_is_unchanged_on_its_points(monkeypatch):
+    """``summary.Summaries``: what ``choose`` kept of a segment is given back until the store
+    records a write on that segment's points (a forbidden γ, a seam's masks), not after; a write
+    elsewhere leaves it valid; the summaries of segments merged away are dropped."""
+    from postproc.optimise import evaluate, summary
+    from postproc.optimise.problem import build_problem
+
+    _windowed(monkeypatch, 1)
+    problem = build_problem(wavy_path(n=60, rapid_every=30), make_cell(), threads=1)
+    store = evaluate.evaluate(problem)
+    assert isinstance(store, evaluate.WindowedStore)
+    kept = summary.Summaries(store)
+    (lo, hi), (lo2, hi2) = problem.segments()[:2]  # sharing a reconfiguration point
+    for a, z in ((lo, hi), (lo2, hi2)):
+        off, w = store.window(a, z, keep=False, one_q=True)
+        live = np.flatnonzero(w.alive_in(a - off, z - off)).tolist()
+        got = summary.summarise(problem, w, off, a, z, {b: (b, None) for b in live})
+        kept.add(a, z, store.version(), got)
+    b = live[0]
+    assert kept.get(lo, hi, b) is not None and kept.get(lo2, hi2, b) is not None
+    assert kept.nbytes() > 0
+    why = np.full((8, problem.M), Reason.COLLISION, dtype=np.uint8)
+    store.forbid(lo2 + 2, why)  # a point of the second segment only
+    assert kept.get(lo2, hi2, b) is None  # stale: the last pass reads that segment again
+    assert kept.get(lo, hi, b) is not None
+    kept.keep_only([(lo2, hi2)])
+    assert kept.get(lo, hi, b) is None
+    small = summary.Summaries(store, max_bytes=0)  # no room: nothing kept
+    small.add(lo2, hi2, store.version(), got)  # (``got``: the second segment's)
+    assert small.get(lo2, hi2, b) is None and small.nbytes() == 0

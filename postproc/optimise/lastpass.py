@@ -29,8 +29,6 @@ from postproc.optimise.problem import Problem, Progress, Timings, report
 from postproc.optimise.store import CandidateStore
 from postproc.optimise.summary import Summaries
 
-F32 = NDArray[np.float32]
-U8 = NDArray[np.uint8]
 I64 = NDArray[np.int64]
 
 
