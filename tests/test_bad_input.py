@@ -190,24 +190,33 @@ def test_a_segment_merged_by_the_safe_motion_stage_beyond_the_budget_is_refused_
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """The problem stage refuses a path whose own segments do not fit; keeping γ continuous through
-    reconfiguration points merges segments, and one longer than the budget allows is refused by
-    ``choose`` with the points, the lines and the reconfigurations merged, before its candidates
-    are read."""
+    reconfiguration points merges segments, and one longer than the budget allows (with the
+    branches the path has) is refused by ``choose`` with the points, the lines and the
+    reconfigurations merged, before its candidates are read."""
     import dataclasses
 
     from conftest import make_cell
 
     from postproc.optimise import choose
     from postproc.optimise.evaluate import evaluate
+    from postproc.optimise.maps import MAP_ROWS
     from postproc.optimise.problem import build_problem
-    from postproc.optimise.store import CandidateStore
+    from postproc.optimise.store import CandidateStore, merged_run_bytes
 
     tp = _bench().make_path(2000)  # 12 passes of 167 points, each after a rapid: soft segments
     problem = build_problem(tp, make_cell(), memory_bytes=2 << 30)
     assert problem.max_segment is not None and problem.max_segment > 167
     store = evaluate(problem)
     choose.choose(problem, store, problem.segments())  # every segment within the limit
+    # longer than the limit counted with every branch alive, but within the budget with the
+    # branches the path has: solved
     small = dataclasses.replace(problem, max_segment=400)
+    choose.choose(small, store, small.segments(soft=[]))
+    need = merged_run_bytes(
+        problem.n, problem.M, problem.mask_dtype, problem.share_masks, problem.longest_segment, 2000,
+        problem.threads, problem.windowed, map_rows=MAP_ROWS, alive=store.alive(),
+    )
+    small = dataclasses.replace(problem, max_segment=400, memory_bytes=need - 1)
 
     def no_read(*args: object, **kwargs: object) -> None:
         raise AssertionError("the merged segment was read")
@@ -221,7 +230,7 @@ def test_a_segment_merged_by_the_safe_motion_stage_beyond_the_budget_is_refused_
         "around the reconfiguration points "
     )
     assert "merged, as no safe reorientation was found there) needs about " in msg
-    assert "more than the run's memory budget of 2.0 GiB: add a retract" in msg
+    assert f"more than the run's memory budget of {(need - 1) / 2**30:.1f} GiB: add a retract" in msg
 
 
 def test_an_oversized_gamma_grid_is_still_refused_by_the_estimate() -> None:

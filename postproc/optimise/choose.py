@@ -224,7 +224,7 @@ def choose(
         results = [new[job] if job in new else memo[(*segs[job[0]], job[1])] for job in uniq_jobs]
         return uniq_jobs, twins, results, lives
 
-    refuse_long_segments(problem, segs, memo)
+    refuse_long_segments(problem, st, segs, memo)
     report(progress, "optimise", 0, S_)
     # split the segments over the worker threads (balanced by points)
     threads = problem.threads
@@ -300,23 +300,28 @@ def choose(
     return Choice(segs=tuple(segs), branch=br, tau=tau, penalty=penalty, paths=paths, reach=reaches)
 
 
-def refuse_long_segments(problem: Problem, segs: list[tuple[int, int]], solved: Solved) -> None:
+def refuse_long_segments(
+    problem: Problem, store: CandidateStore, segs: list[tuple[int, int]], solved: Solved
+) -> None:
     """Raise ``ResourceError`` for a segment not solved yet that is longer than the memory budget
-    allows (``Problem.max_segment``): the safe-motion stage makes one by keeping γ continuous
-    through reconfiguration points (it merges their segments); the problem stage refused every
-    longer segment of the path itself already."""
+    allows: the safe-motion stage makes one by keeping γ continuous through reconfiguration points
+    (it merges their segments); the problem stage refused every longer segment of the path itself
+    already. Longer than ``Problem.max_segment`` (counted with every branch alive) is measured
+    again with the branches the path has (``store.alive()``, known once every point was read)."""
     limit = problem.max_segment
     if limit is None or problem.memory_bytes is None:
         return
     for lo, hi in segs:
         if hi - lo <= limit or (lo, hi, -1) in solved:
             continue
-        cand = problem.candidates
-        kept = cand[(cand > lo) & (cand < hi - 1)].tolist()
         need = merged_run_bytes(
             problem.n, problem.M, problem.mask_dtype, problem.share_masks, problem.longest_segment,
-            hi - lo, problem.threads, problem.windowed, map_rows=maps.MAP_ROWS,
+            hi - lo, problem.threads, problem.windowed, map_rows=maps.MAP_ROWS, alive=store.alive(),
         )
+        if need <= problem.memory_bytes:
+            continue
+        cand = problem.candidates
+        kept = cand[(cand > lo) & (cand < hi - 1)].tolist()
         raise ResourceError(
             segment_message(problem.toolpath, lo, hi, need, problem.M, problem.memory_bytes, kept)
         )

@@ -65,11 +65,26 @@ SUMMARY_BYTES = 128 << 20
 WINDOWED_BASE_BYTES = 400 << 20
 
 
-def store_bytes(n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool) -> int:
-    """Bytes of a ``CandidateStore`` of ``n`` points with every arm alive: reasons 8, κ 4 × 4,
-    masks 4 or 8 × the mask size per point and γ."""
-    masks = (4 if share_masks else 8) * np.dtype(mask_dtype).itemsize
-    return int(n) * int(M) * (8 + 16 + masks)
+Alive = NDArray[np.bool_] | None  # the live branches (8,) where known (None: every branch)
+
+
+def _counts(alive: Alive) -> tuple[int, int]:
+    """``(arms, branches)`` live: those with a feasible candidate (all where ``alive`` is None)."""
+    if alive is None:
+        return 4, 8
+    live = np.asarray(alive, dtype=bool).reshape(4, 2)
+    return int(live.any(axis=1).sum()), int(live.sum())
+
+
+def store_bytes(
+    n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool, alive: Alive = None
+) -> int:
+    """Bytes of a ``CandidateStore`` of ``n`` points with the branches ``alive`` (default every
+    one): reasons 8, κ 4 per live arm, masks the mask size per live arm (shared twins) or branch
+    per point and γ (κ and masks are allocated for the arms that are feasible somewhere)."""
+    arms, branches = _counts(alive)
+    masks = (arms if share_masks else branches) * np.dtype(mask_dtype).itemsize
+    return int(n) * int(M) * (8 + 4 * arms + masks)
 
 
 def windowed(
@@ -89,10 +104,12 @@ def windowed(
     return memory_bytes is not None and need > memory_bytes
 
 
-def segment_bytes(n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool) -> int:
+def segment_bytes(
+    n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool, alive: Alive = None
+) -> int:
     """Memory one worker needs for a segment of ``n`` points: its window of candidates and the
     working memory of the stage that reads it (``SEGMENT_BYTES_PER_CELL``)."""
-    return store_bytes(n, M, mask_dtype, share_masks) + int(n) * int(M) * SEGMENT_BYTES_PER_CELL
+    return store_bytes(n, M, mask_dtype, share_masks, alive) + int(n) * int(M) * SEGMENT_BYTES_PER_CELL
 
 
 def estimate_bytes(
@@ -104,39 +121,47 @@ def estimate_bytes(
     threads: int = 1,
     windows: bool = False,
     map_rows: int | None = None,
+    alive: Alive = None,
 ) -> int:
     """Memory an optimisation of ``n`` points on an ``M``-value γ grid needs at most (bytes): the
     store with every arm alive kept whole (``store_bytes``) and ``OTHER_BYTES_PER_CELL`` or, with
     ``windows``, the window cache, one segment of ``longest`` points (default ``n``; at least
     ``SUMMARY_CELLS``) per worker thread (``segment_bytes``), the summaries (``SUMMARY_BYTES`` at
     most) and ``OTHER_BYTES_PER_CELL_WINDOWED``; in both the γ map of
-    ``map_rows`` rows (default ``n``), ``POINT_BYTES`` per point and the fixed memory."""
+    ``map_rows`` rows (default ``n``), ``POINT_BYTES`` per point and the fixed memory. ``alive``
+    (windows): the live branches (8,) where the run knows them (after its first programme: then
+    the windows, the reachable γ bits and the summaries are counted for those only)."""
     n, M = int(n), int(M)
     rows = n if map_rows is None else min(n, int(map_rows))
     fixed = rows * M * MAP_BYTES_PER_CELL + n * POINT_BYTES
     if windows:
         longest = n if longest is None else longest
         held = min(n, max(longest, SUMMARY_CELLS // max(1, M)))  # points of windows per worker
-        work = WINDOW_CACHE_BYTES + max(1, threads) * segment_bytes(held, M, mask_dtype, share_masks)
-        # the summaries: each live branch's part of the γ map (every branch alive), at most
-        summaries = min(SUMMARY_BYTES, 8 * rows * M * MAP_BYTES_PER_CELL)
-        return work + summaries + n * M * OTHER_BYTES_PER_CELL_WINDOWED + fixed + WINDOWED_BASE_BYTES
+        work = WINDOW_CACHE_BYTES + max(1, threads) * segment_bytes(held, M, mask_dtype, share_masks, alive)
+        _, branches = _counts(alive)
+        # the summaries: each live branch's part of the γ map, at most SUMMARY_BYTES
+        summaries = min(SUMMARY_BYTES, branches * rows * M * MAP_BYTES_PER_CELL)
+        # the reachable γ bits: the final paths' and each solved branch's (at most 8 bits)
+        reach = n * M * OTHER_BYTES_PER_CELL_WINDOWED * max(1, branches) // 8
+        return work + summaries + reach + fixed + WINDOWED_BASE_BYTES
     return store_bytes(n, M, mask_dtype, share_masks) + n * M * OTHER_BYTES_PER_CELL + fixed + BASE_BYTES
 
 
 def merged_run_bytes(
     n: int, M: int, mask_dtype: type[np.unsignedinteger], share_masks: bool,
     longest: int, merged: int, threads: int, windows: bool, map_rows: int | None = None,
+    alive: Alive = None,
 ) -> int:
     """``estimate_bytes`` of a run whose own longest programme segment has ``longest`` points when
     one worker holds a segment of ``merged`` points instead (the others their own segments): a
     segment the safe-motion stage made by merging (in a whole store: that segment's working
-    memory on top)."""
+    memory on top); ``alive`` the live branches where known (``estimate_bytes``)."""
     M = int(M)
     if windows:
-        base = estimate_bytes(n, M, mask_dtype, share_masks, longest, threads, True, map_rows)
-        own = segment_bytes(longest, M, mask_dtype, share_masks)
-        return base + max(0, segment_bytes(merged, M, mask_dtype, share_masks) - own)
+        base = estimate_bytes(n, M, mask_dtype, share_masks, longest, threads, True, map_rows, alive)
+        held = min(n, max(longest, SUMMARY_CELLS // max(1, M)))
+        own = segment_bytes(held, M, mask_dtype, share_masks, alive)
+        return base + max(0, segment_bytes(merged, M, mask_dtype, share_masks, alive) - own)
     base = estimate_bytes(n, M, mask_dtype, share_masks, map_rows=map_rows)
     return base + int(merged) * M * SEGMENT_BYTES_PER_CELL
 
@@ -149,7 +174,7 @@ def longest_segment(
     within ``budget`` bytes (at least the path's own ``longest``, which the problem stage checked:
     the segment bytes are linear in the points)."""
     if windows:
-        own = segment_bytes(longest, M, mask_dtype, share_masks)
+        own = segment_bytes(min(n, max(longest, SUMMARY_CELLS // max(1, M))), M, mask_dtype, share_masks)
         room = budget - estimate_bytes(n, M, mask_dtype, share_masks, longest, threads, True, map_rows) + own
         per_point = segment_bytes(1, M, mask_dtype, share_masks)
     else:
