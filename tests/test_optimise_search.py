@@ -555,6 +555,20 @@ def test_a_summary_is_used_only_while_the_store_is_unchanged_on_its_points(monke
     b = live[0]
     assert kept.get(lo, hi, b) is not None and kept.get(lo2, hi2, b) is not None
     assert kept.nbytes() > 0
+    # taken again with every branch served by one programme (as wrist twins are): their baseline
+    # paths are one array, counted once; the segment's summaries are replaced, not added to
+    off, w = store.window(lo2, hi2, keep=False, one_q=True)
+    shared = summary.summarise(problem, w, off, lo2, hi2, {c: (live[0], None) for c in live})
+    kept.add(lo2, hi2, store.version(), shared)
+    room = kept.nbytes()
+    again = summary.summarise(problem, w, off, lo2, hi2, {c: (live[0], None) for c in live})
+    kept.add(lo2, hi2, store.version(), again)  # replaces ``shared``: as many bytes
+    assert kept.get(lo2, hi2, b) is again[b] and kept.nbytes() == room
+    exact = summary.Summaries(store, max_bytes=room)  # exactly room for both segments
+    exact.add(lo, hi, store.version(), {c: kept.get(lo, hi, c) for c in live})
+    exact.add(lo2, hi2, store.version(), shared)
+    exact.add(lo2, hi2, store.version(), again)  # replaces ``shared``: fits
+    assert exact.get(lo2, hi2, b) is again[b] and exact.nbytes() == room
     why = np.full((8, problem.M), Reason.COLLISION, dtype=np.uint8)
     store.forbid(lo2 + 2, why)  # a point of the second segment only
     assert kept.get(lo2, hi2, b) is None  # stale: the last pass reads that segment again
@@ -562,5 +576,5 @@ def test_a_summary_is_used_only_while_the_store_is_unchanged_on_its_points(monke
     kept.keep_only([(lo2, hi2)])
     assert kept.get(lo, hi, b) is None
     small = summary.Summaries(store, max_bytes=0)  # no room: nothing kept
-    small.add(lo2, hi2, store.version(), got)  # (``got``: the second segment's)
+    small.add(lo2, hi2, store.version(), got)
     assert small.get(lo2, hi2, b) is None and small.nbytes() == 0

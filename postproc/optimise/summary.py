@@ -108,19 +108,18 @@ class Summaries:
         self._lock = threading.Lock()
 
     def add(self, lo: int, hi: int, version: Version, got: Mapping[int, SegmentSummary]) -> None:
-        """Keep the summaries of segment lo..hi taken at ``version``, unless they would take the
-        kept bytes beyond ``max_bytes`` (``store.SUMMARY_BYTES``: the last pass reads it again)."""
-        size = sum({id(p): p.nbytes for s in got.values() for p in s.paths}.values())
-        size += sum(s.nbytes() - sum(p.nbytes for p in s.paths) for s in got.values())
+        """Keep the summaries of segment lo..hi taken at ``version`` (in place of those kept for
+        the same branches before), unless they would take the kept bytes beyond ``max_bytes``
+        (``store.SUMMARY_BYTES``: the last pass reads it again)."""
+        size = _bytes(got.values())
         with self._lock:
-            if self._bytes + size > self.max_bytes:
+            old = [self._kept[lo, hi, b][1] for b in got if (lo, hi, b) in self._kept]
+            freed = _bytes(old)
+            if self._bytes - freed + size > self.max_bytes:
                 return
             for b, s in got.items():
-                old = self._kept.pop((lo, hi, b), None)
-                if old is not None:
-                    self._bytes -= old[1].nbytes()
                 self._kept[lo, hi, b] = (version, s)
-            self._bytes += size
+            self._bytes += size - freed
 
     def get(self, lo: int, hi: int, b: int) -> SegmentSummary | None:
         """The summary of segment lo..hi on branch b if the store has not changed on its points
@@ -145,6 +144,11 @@ class Summaries:
             return self._count()
 
     def _count(self) -> int:
-        paths = {id(p): p.nbytes for _, s in self._kept.values() for p in s.paths}
-        rest = sum(s.nbytes() - sum(p.nbytes for p in s.paths) for _, s in self._kept.values())
-        return sum(paths.values()) + rest
+        return _bytes(s for _, s in self._kept.values())
+
+
+def _bytes(got: Iterable[SegmentSummary]) -> int:
+    """Bytes of the summaries ``got``, a path array shared by wrist twins counted once."""
+    got = list(got)
+    paths = {id(p): p.nbytes for s in got for p in s.paths}
+    return sum(paths.values()) + sum(s.nbytes() - sum(p.nbytes for p in s.paths) for s in got)
