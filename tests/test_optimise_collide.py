@@ -223,35 +223,33 @@ def test_checking_the_next_choices_keeps_the_plan_and_never_adds_a_round(free, m
 
 
 def test_the_whole_store_reads_and_marks_as_point_by_point():
-    """``_kappa_at`` and ``_forbid_cells`` on a ``CandidateStore`` itself (one gather / scatter)
-    give what ``kappa`` and ``forbid`` give point by point (the path any other store takes)."""
+    """``CandidateStore.kappa_at`` and ``forbid_points`` (one gather / scatter, what the marking
+    uses) give what ``kappa`` and ``forbid`` give point by point."""
     from postproc.optimise import collide
     from postproc.optimise.store import CandidateStore
 
-    class PointByPoint(CandidateStore):
-        pass
-
     rng = np.random.default_rng(7)
     n, M = 600, 24
-    stores = []
-    for cls in (CandidateStore, PointByPoint):
-        st = cls(n, M, np.uint8, True)
-        st.reason[:] = np.where(rng.random((8, n, M)) < 0.7, Reason.FEASIBLE, Reason.JOINT_LIMIT)
-        st.arm_kappa = [rng.random((n, M)).astype(np.float32) for _ in range(3)] + [None]
-        stores.append(st)
-    stores[1].reason[:] = stores[0].reason
-    stores[1].arm_kappa = [None if a is None else a.copy() for a in stores[0].arm_kappa]
+    st = CandidateStore(n, M, np.uint8, True)
+    st.reason[:] = np.where(rng.random((8, n, M)) < 0.7, Reason.FEASIBLE, Reason.JOINT_LIMIT)
+    st.arm_kappa = [rng.random((n, M)).astype(np.float32) for _ in range(3)] + [None]
     pts = np.unique(rng.integers(0, n, 300))
     br = rng.integers(0, 8, pts.size)
-    want = np.stack([stores[0].kappa(b, j, j + 1)[0] for j, b in zip(pts.tolist(), br.tolist(), strict=True)])
-    for st in stores:
-        got = collide._kappa_at(st, pts, br)
-        assert got.dtype == np.float32
-        np.testing.assert_array_equal(got, want)
+    got = st.kappa_at(pts, br)
+    want = np.stack([st.kappa(b, j, j + 1)[0] for j, b in zip(pts.tolist(), br.tolist(), strict=True)])
+    assert got.dtype == np.float32 and np.isnan(got).any() and np.isfinite(got).any()
+    np.testing.assert_array_equal(got, want)
     # marks on more points than one chunk, several per point, some on infeasible candidates
     K = 3 * collide.POINT_CHUNK
-    cells = (rng.integers(0, n, K), rng.integers(0, 8, K), rng.integers(0, 2 * M, K))
-    for st in stores:
-        collide._forbid_cells(st, M, *cells)
-    np.testing.assert_array_equal(stores[0].reason, stores[1].reason)
-    assert (stores[0].reason == Reason.COLLISION).any()
+    point, branch, gamma = rng.integers(0, n, K), rng.integers(0, 8, K), rng.integers(0, 2 * M, K)
+    before = st.reason.copy()
+    collide._forbid_cells(st, M, point, branch, gamma)
+    ref = CandidateStore(n, M, np.uint8, True)
+    ref.reason[:] = before
+    for j in np.unique(point).tolist():
+        r = np.zeros((8, M), dtype=np.uint8)
+        at = point == j
+        r[branch[at], gamma[at] % M] = Reason.COLLISION
+        ref.forbid(j, r)
+    np.testing.assert_array_equal(st.reason, ref.reason)
+    assert (st.reason == Reason.COLLISION).any() and (st.reason != before).any()

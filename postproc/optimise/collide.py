@@ -63,7 +63,7 @@ from postproc.motion import sample as S
 from postproc.optimise import assemble, choose, kernel
 from postproc.optimise.plan import Plan, Reason
 from postproc.optimise.problem import Problem, Timings
-from postproc.optimise.store import F32, CandidateStore
+from postproc.optimise.store import CandidateStore
 from postproc.robot import kinematics
 
 F64 = NDArray[np.float64]
@@ -540,7 +540,7 @@ def _next_choices(problem: Problem, store: CandidateStore, model: CollisionModel
     marked, the stiffest γ left on that branch (where the next programme most often goes: the
     plan's other side of the circle), checked as ``find`` checks the plan's poses (``_pose_clearance``,
     at most ``ROOM``: colliding) -> those that collide, as a ``Found`` of poses."""
-    kap = _kappa_at(store, pts, br)
+    kap = store.kappa_at(pts, br)
     has = np.isfinite(kap).any(axis=1)  # kap (P, M): NaN where not feasible, the marks included
     pts, br, kap = pts[has], br[has], kap[has]
     empty = np.zeros(0, dtype=np.int64)
@@ -555,26 +555,6 @@ def _next_choices(problem: Problem, store: CandidateStore, model: CollisionModel
     k = int(hit.sum())
     return Found(pts[hit], g[hit], br[hit], np.zeros(k, dtype=bool), np.full(k, -1, dtype=np.int64),
                  np.full((k, 6), np.nan))
-
-
-def _kappa_at(store: CandidateStore, pts: I64, br: I64) -> F32:
-    """``(P, M)`` float32 κ of branch ``br[i]`` at CL point ``pts[i]`` (NaN where infeasible), as
-    ``store.kappa(br[i], pts[i], pts[i] + 1)[0]``: a store that keeps every point (``CandidateStore``
-    itself) is read with one gather per arm; any other (``WindowedStore``: its windows) point by
-    point through ``kappa``."""
-    if type(store) is not CandidateStore:
-        rows = [store.kappa(b, j, j + 1)[0] for j, b in zip(pts.tolist(), br.tolist(), strict=True)]
-        return np.stack(rows) if rows else np.zeros((0, store.M), dtype=np.float32)
-    kap = np.full((pts.size, store.M), np.nan, dtype=np.float32)
-    arm = br // 2
-    for a in np.unique(arm).tolist():
-        arr = store.arm_kappa[a]
-        if arr is None:
-            continue
-        sel = np.flatnonzero(arm == a)
-        j, b = pts[sel], br[sel]
-        kap[sel] = np.where(store.reason[b, j] == Reason.FEASIBLE, arr[j], np.float32(np.nan))
-    return kap
 
 
 def _check_rows(
@@ -640,25 +620,15 @@ def _check_rows(
 
 def _forbid_cells(store: CandidateStore, M: int, point: I64, branch: I64, gamma: I64) -> None:
     """Mark the candidates ``(point, branch, γ grid index) (K,)`` ``Reason.COLLISION`` (where they
-    are feasible: ``forbid``), one ``forbid`` per point."""
+    are feasible: ``forbid``), ``POINT_CHUNK`` points per ``forbid_points``."""
     if point.size == 0:
         return
     uniq, inv = np.unique(point, return_inverse=True)
-    # a store that keeps every point (``CandidateStore`` itself) is written with one gather and
-    # scatter per chunk, as ``forbid`` writes one point (the points are distinct); any other
-    # (``WindowedStore``: it records the marks for its later windows) point by point
-    whole = type(store) is CandidateStore
     for lo in range(0, uniq.size, POINT_CHUNK):  # (8, 256, M) bytes at a time
         sel = np.flatnonzero((inv >= lo) & (inv < lo + POINT_CHUNK))
         r = np.zeros((8, min(POINT_CHUNK, uniq.size - lo), M), dtype=np.uint8)
         r[branch[sel], inv[sel] - lo, gamma[sel] % M] = Reason.COLLISION
-        js = uniq[lo : lo + POINT_CHUNK]
-        if whole:
-            cur = store.reason[:, js]
-            store.reason[:, js] = np.where((cur == Reason.FEASIBLE) & (r != Reason.FEASIBLE), r, cur)
-            continue
-        for u, j in enumerate(js.tolist()):
-            store.forbid(j, r[:, u])
+        store.forbid_points(uniq[lo : lo + POINT_CHUNK], r)
 
 
 def _name(names: tuple[str, ...], k: int) -> str:

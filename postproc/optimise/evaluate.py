@@ -250,6 +250,10 @@ class WindowedStore(CandidateStore):
                 if wlo <= j < whi:
                     w.forbid(j - wlo, reason)
 
+    def forbid_points(self, js: NDArray[np.integer], reasons: NDArray[np.uint8]) -> None:
+        for u, j in enumerate(np.asarray(js).tolist()):  # recorded for the windows made later
+            self.forbid(j, reasons[:, u])
+
     def set_masks(self, b: int, lo: int, hi: int, values: NDArray[np.unsignedinteger]) -> None:
         with self._lock:
             self._edits.append((b, lo, hi, values.copy()))
@@ -283,6 +287,11 @@ class WindowedStore(CandidateStore):
         hi = self.n if hi is None else hi
         wlo, w = self.window(lo, hi)
         return w.kappa(b, lo - wlo, hi - wlo)
+
+    def kappa_at(self, js: NDArray[np.integer], bs: NDArray[np.integer]) -> F32:
+        at = zip(np.asarray(js).tolist(), np.asarray(bs).tolist(), strict=True)
+        rows = [self.kappa(b, j, j + 1)[0] for j, b in at]  # each from the window that holds it
+        return np.stack(rows) if rows else np.zeros((0, self.M), dtype=np.float32)
 
     def masks(self, b: int, lo: int = 0, hi: int | None = None) -> NDArray[np.unsignedinteger]:
         hi = self.n if hi is None else hi

@@ -273,6 +273,12 @@ class CandidateStore:
         cur = self.reason[:, j]
         self.reason[:, j] = np.where((cur == Reason.FEASIBLE) & (reason != Reason.FEASIBLE), reason, cur)
 
+    def forbid_points(self, js: NDArray[np.integer], reasons: NDArray[np.uint8]) -> None:
+        """``forbid`` at each of the distinct points ``js (P,)`` with ``reasons (8, P, M)``, in one
+        gather and scatter (a ``WindowedStore`` records them point by point)."""
+        cur = self.reason[:, js]
+        self.reason[:, js] = np.where((cur == Reason.FEASIBLE) & (reasons != Reason.FEASIBLE), reasons, cur)
+
     # -- reading ------------------------------------------------------------------------------
     def window(
         self, lo: int, hi: int, q_arm: int | None = None, keep: bool = True, arm_only: bool = False,
@@ -307,6 +313,20 @@ class CandidateStore:
         if arr is None:
             return np.full((hi - lo, self.M), np.nan, dtype=np.float32)
         return np.where(self.feasible(b, lo, hi), arr[lo:hi], np.float32(np.nan))
+
+    def kappa_at(self, js: NDArray[np.integer], bs: NDArray[np.integer]) -> F32:
+        """``(P, M)`` float32 κ of branch ``bs[i]`` at point ``js[i]`` (NaN where infeasible), as
+        ``kappa(bs[i], js[i], js[i] + 1)[0]``, in one gather per arm."""
+        kap = np.full((len(js), self.M), np.nan, dtype=np.float32)
+        arm = np.asarray(bs) // 2
+        for a in np.unique(arm).tolist():
+            arr = self.arm_kappa[a]
+            if arr is None:
+                continue
+            sel = np.flatnonzero(arm == a)
+            j, b = js[sel], bs[sel]
+            kap[sel] = np.where(self.reason[b, j] == Reason.FEASIBLE, arr[j], np.float32(np.nan))
+        return kap
 
     def kappas(self, bs: list[int], lo: int, hi: int) -> F32:
         return np.stack([self.kappa(b, lo, hi) for b in bs])
