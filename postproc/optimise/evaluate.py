@@ -195,7 +195,7 @@ class WindowedStore(CandidateStore):
         keep = keep and arm is None
         # with ``one_q`` the joint values of one arm fit (the first to arrive: the other arms'
         # blocks find the budget spent), as ``store.SEGMENT_BYTES_PER_CELL`` counts them
-        budget = 24 * (hi - lo) * self.M if one_q else None
+        budget = store_mod.Q_BYTES_PER_CELL * (hi - lo) * self.M if one_q else None
         w = CandidateStore(hi - lo, self.M, self.mask_dtype, p.share_masks, q_budget=budget)
         for blo in range(lo, hi, p.block):
             out = evaluate_block(p, blo, min(hi, blo + p.block), arm=arm)

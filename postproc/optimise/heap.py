@@ -11,9 +11,8 @@ from rising; the setting stays for the process: it changes where memory comes fr
 result), and ``release()`` after each segment it reads returns the free pages of every heap
 (``malloc_trim``). Measured on the bench path windowed under a 2 GiB budget: peak RSS 430 MiB at
 100k points against 607-673 MiB before, 1347 against 1983 MiB at 1M (with the rounds' smaller
-move tables). A
-run that keeps its store whole does not change the allocator (there the threshold measured
-slower). Where the C library is not glibc both do nothing.
+move tables). A run that keeps its store whole does not change the allocator (there the threshold
+measured slower). Where the C library is not glibc both do nothing.
 """
 
 from __future__ import annotations

@@ -31,9 +31,10 @@ OTHER_BYTES_PER_CELL = 11
 MAP_BYTES_PER_CELL = 5
 #: Bytes per CL point of the whole-path arrays of any run (the problem's frames and limits, the
 #: plan, its rows and baselines, the motion checker's move table; measured, see WINDOWED below).
-#: Measured (``bench_optimise.py --scale 1000000 --budget-gib 2``, the bench path at 1°): peak RSS
-#: 1347 MiB at 1 000 000 points where the estimate says 1.62 GiB, 430 MiB at 100 000 where it says
-#: 648 MiB: the estimate is above the run at both (it assumes every arm alive).
+#: Measured (``bench_optimise.py --scale 1000000 --budget-gib 2`` and ``--modes 100000``, the bench
+#: path at 1°, windowed): peak RSS 1532 MiB at 1 000 000 points where the estimate says 1.77 GiB,
+#: 456-458 MiB at 100 000 where it says 871 MiB: the estimate is above the run at both (it assumes
+#: every arm alive).
 POINT_BYTES = 700
 #: Fixed memory of a run besides the per-point arrays (interpreter, libraries, caches, blocks).
 BASE_BYTES = (400 << 20) + Q_CACHE_BYTES
@@ -49,11 +50,14 @@ WINDOW_CACHE_BYTES = 64 << 20
 #: final paths and of every solved (segment, branch), one bit each (measured: ``bench_optimise.py
 #: --scale 100000,200000 --budget-gib 2``, see docs/method.md §5.5).
 OTHER_BYTES_PER_CELL_WINDOWED = 1
+#: Bytes per (point, γ) cell of one arm's joint values (6 float32) in a store's ``q_cache``.
+Q_BYTES_PER_CELL = 24
 #: Working memory per (point, γ) cell of a segment being read, beyond its candidates: the
 #: programme's (κ copies, padded batch, back-pointers, reach: 16 bytes) and the joint values of one
-#: arm that its window keeps for the min-motion baseline (24: ``choose`` takes the baselines and
-#: the γ map's part in the same read, ``summary``; the other arms' are computed again).
-SEGMENT_BYTES_PER_CELL = 40
+#: arm that its window keeps for the min-motion baseline (``Q_BYTES_PER_CELL``: ``choose`` takes
+#: the baselines and the γ map's part in the same read, ``summary``; the other arms' are computed
+#: again).
+SEGMENT_BYTES_PER_CELL = 16 + Q_BYTES_PER_CELL
 #: (point, γ) cells of windows a worker of a windowed run holds until their programmes are solved
 #: (the summaries need the results: ``choose`` solves several short segments in one batch).
 SUMMARY_CELLS = 1 << 20
@@ -112,6 +116,12 @@ def segment_bytes(
     return store_bytes(n, M, mask_dtype, share_masks, alive) + int(n) * int(M) * SEGMENT_BYTES_PER_CELL
 
 
+def _held_points(n: int, M: int, longest: int) -> int:
+    """Points of the windows one worker of a windowed run holds at once: its longest segment, or
+    the windows of shorter ones that wait for their programmes (``SUMMARY_CELLS``)."""
+    return min(n, max(longest, SUMMARY_CELLS // max(1, M)))
+
+
 def estimate_bytes(
     n: int,
     M: int,
@@ -136,7 +146,7 @@ def estimate_bytes(
     fixed = rows * M * MAP_BYTES_PER_CELL + n * POINT_BYTES
     if windows:
         longest = n if longest is None else longest
-        held = min(n, max(longest, SUMMARY_CELLS // max(1, M)))  # points of windows per worker
+        held = _held_points(n, M, longest)
         work = WINDOW_CACHE_BYTES + max(1, threads) * segment_bytes(held, M, mask_dtype, share_masks, alive)
         _, branches = _counts(alive)
         # the summaries: each live branch's part of the γ map, at most SUMMARY_BYTES
@@ -159,7 +169,7 @@ def merged_run_bytes(
     M = int(M)
     if windows:
         base = estimate_bytes(n, M, mask_dtype, share_masks, longest, threads, True, map_rows, alive)
-        held = min(n, max(longest, SUMMARY_CELLS // max(1, M)))
+        held = _held_points(n, M, longest)
         own = segment_bytes(held, M, mask_dtype, share_masks, alive)
         return base + max(0, segment_bytes(merged, M, mask_dtype, share_masks, alive) - own)
     base = estimate_bytes(n, M, mask_dtype, share_masks, map_rows=map_rows)
@@ -174,7 +184,7 @@ def longest_segment(
     within ``budget`` bytes (at least the path's own ``longest``, which the problem stage checked:
     the segment bytes are linear in the points)."""
     if windows:
-        own = segment_bytes(min(n, max(longest, SUMMARY_CELLS // max(1, M))), M, mask_dtype, share_masks)
+        own = segment_bytes(_held_points(n, M, longest), M, mask_dtype, share_masks)
         room = budget - estimate_bytes(n, M, mask_dtype, share_masks, longest, threads, True, map_rows) + own
         per_point = segment_bytes(1, M, mask_dtype, share_masks)
     else:
@@ -270,14 +280,12 @@ class CandidateStore:
     def forbid(self, j: int, reason: NDArray[np.uint8]) -> None:
         """Point j's candidates become infeasible where ``reason (8, M)`` is not ``Reason.FEASIBLE`` (a
         condition beyond the pose itself, such as the retract above it; the reason is kept)."""
-        cur = self.reason[:, j]
-        self.reason[:, j] = np.where((cur == Reason.FEASIBLE) & (reason != Reason.FEASIBLE), reason, cur)
+        self.reason[:, j] = _forbidden(self.reason[:, j], reason)
 
     def forbid_points(self, js: NDArray[np.integer], reasons: NDArray[np.uint8]) -> None:
         """``forbid`` at each of the distinct points ``js (P,)`` with ``reasons (8, P, M)``, in one
         gather and scatter (a ``WindowedStore`` records them point by point)."""
-        cur = self.reason[:, js]
-        self.reason[:, js] = np.where((cur == Reason.FEASIBLE) & (reasons != Reason.FEASIBLE), reasons, cur)
+        self.reason[:, js] = _forbidden(self.reason[:, js], reasons)
 
     # -- reading ------------------------------------------------------------------------------
     def window(
@@ -363,3 +371,9 @@ class CandidateStore:
         v = np.concatenate(vals)
         v = v[np.isfinite(v)]
         return float(np.median(v)) if v.size else 1.0
+
+
+def _forbidden(cur: NDArray[np.uint8], reason: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    """The reason codes ``cur`` with ``reason`` written where a feasible candidate gets a reason
+    (an infeasible one keeps its own)."""
+    return np.where((cur == Reason.FEASIBLE) & (reason != Reason.FEASIBLE), reason, cur)
