@@ -236,6 +236,11 @@ def memory_child(n: int, budget_gib: float = 0.0, force_windowed: bool = False) 
     )
 
 
+def _load() -> str:
+    """The machine's load averages (1, 5, 15 min), printed around every timed comparison."""
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
+
+
 def run_child(
     n: int, tree: Path | None, budget_gib: float, force_windowed: bool = False
 ) -> dict[str, object]:
@@ -256,7 +261,7 @@ def run_child(
 def scale(sizes: list[int], baseline: Path | None, budget_gib: float) -> None:
     """Time and peak RSS per size, this tree and the baseline tree alternating (see the module
     docstring); the ratios are the result, the absolute figures only a hint on a shared machine."""
-    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores")
+    print(f"load average before: {_load()} on {os.cpu_count()} cores")
     trees: list[tuple[str, Path | None]] = [("this", ROOT)]
     if baseline is not None:
         trees.append(("baseline", baseline.resolve()))
@@ -278,13 +283,13 @@ def scale(sizes: list[int], baseline: Path | None, budget_gib: float) -> None:
         if b is not None and "refused" not in a and "refused" not in b:
             print(f"{n:>8} points  this / baseline: time {float(a['seconds']) / float(b['seconds']):.3f}, "
                   f"peak RSS {float(a['peak_rss_mib']) / float(b['peak_rss_mib']):.3f}")
-    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print(f"load average after: {_load()}")
 
 
 def modes(n: int, pairs: int) -> None:
     """This tree's ``optimise`` of ``n`` points with its candidates kept whole and forced into
     windows (``evaluate.WindowedStore``), alternating, ``pairs`` times: the windowed mode's cost."""
-    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores")
+    print(f"load average before: {_load()} on {os.cpu_count()} cores")
     ratios = []
     for k in range(pairs):
         res: dict[str, dict[str, object]] = {}
@@ -295,7 +300,7 @@ def modes(n: int, pairs: int) -> None:
         ratios.append(float(res["windowed"]["seconds"]) / float(res["whole"]["seconds"]))
         print(f"{n:>8} points  windowed / whole: time {ratios[-1]:.3f}, peak RSS "
               f"{float(res['windowed']['peak_rss_mib']) / float(res['whole']['peak_rss_mib']):.3f}")
-    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print(f"load average after: {_load()}")
 
 
 def headline(cls: Path, cell_path: Path) -> None:
@@ -380,7 +385,7 @@ def main() -> None:
         scale([int(x) for x in args.scale.split(",")], args.baseline, args.budget_gib)
         return
     n_e2e = 2000 if args.quick else 20000
-    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())} on {os.cpu_count()} cores")
+    print(f"load average before: {_load()} on {os.cpu_count()} cores")
     n_mem = 5000 if args.quick else 100000
     cell = make_cell()
     tp = make_path(n_e2e)
@@ -444,7 +449,7 @@ def main() -> None:
     )
     mem = json.loads(out.stdout.strip().splitlines()[-1])
     print(f"memory: {mem['points']} points: peak RSS {mem['peak_rss_mib']:.0f} MiB, {mem['seconds']:.1f} s")
-    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print(f"load average after: {_load()}")
 
 
 def kernel_threads() -> int:
