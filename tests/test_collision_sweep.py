@@ -223,3 +223,69 @@ def test_a_pose_table_is_computed_once_and_stays_a_lower_bound_for_the_poses_it_
     assert queried == [40]
     C4, _ = real(model, q, caps, 0.05)
     assert np.allclose(C3, C4 - allowance, rtol=0, atol=1e-12)
+
+
+def test_a_sampled_path_is_swept_once_and_served_again_only_within_the_tolerance(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The search sweeps the plan's CL motions, the motion checker the same motions of the
+    program: a path sampled before is served from that result (no capsule table queried), less
+    the most a capsule can move between the two; one farther than ``PATH_TOLERANCE`` from it at
+    any sample, or with another number of samples, is swept again."""
+    from postproc.collision import sweep
+
+    robot = _cell(60.0, [0.0, 0.0, 0.0]).robot  # type: ignore[attr-defined]
+    mid = K.fk(robot, (Q0 + Q1)[None] / 2)[0, :3, 3]
+    model = prepare(_cell(60.0, list((mid + [0.0, 0.0, -0.25]) * 1000)))
+    rng = np.random.default_rng(5)
+    n_paths, per = 30, 5
+    start = Q0 + rng.uniform(0, 1, (n_paths, 1)) * (Q1 - Q0) + rng.normal(0, 0.05, (n_paths, 6))
+    start[-5:] = Q0  # and a few short ones far from the box
+    steps = rng.normal(0, 0.03, (n_paths, per - 1, 6))
+    steps[-5:] *= 0.001
+    q = np.concatenate([start[:, None], start[:, None] + np.cumsum(steps, axis=1)], axis=1).reshape(-1, 6)
+    first, count = np.arange(n_paths) * per, np.full(n_paths, per)
+    fresh = check_paths(model, q, first, count)
+    sampled = fresh.samples > 2
+    assert sampled.any() and (~sampled).any(), "the case has paths decided at their ends and sampled ones"
+    assert np.any(fresh.clearance <= 0), "and colliding ones"
+    refined: list[int] = []  # the sampled paths' pieces decided (``_refine``), by how many
+    real = sweep._refine
+
+    def counting(model, caps, qa, *rest):  # type: ignore[no-untyped-def]
+        refined.append(qa.shape[0])
+        return real(model, caps, qa, *rest)
+
+    monkeypatch.setattr(sweep, "_refine", counting)
+    # the inner samples up to half the tolerance away, the ends by less than their key's rounding
+    near = q + rng.uniform(-1, 1, q.shape) * 0.5 * sweep.PATH_TOLERANCE
+    near[first] = q[first] + 1e-12
+    near[first + per - 1] = q[first + per - 1] + 1e-12
+    again = check_paths(model, near, first, count)
+    assert refined == [], "every sampled path served"
+    shift = sweep.PATH_TOLERANCE * sweep.all_capsules(model).lever.sum(axis=1).max()
+    c_again, c_fresh = again.clearance[sampled], fresh.clearance[sampled]
+    assert np.all(c_again <= c_fresh) and np.all(c_again >= c_fresh - shift) and 0 < shift < 1e-6
+    assert np.array_equal(again.clearance <= 0, fresh.clearance <= 0)
+    monkeypatch.setattr(sweep, "_PATHS", sweep.IdentityMemo())
+    own_near = check_paths(model, near, first, count).clearance[sampled]  # swept itself
+    assert np.all(c_again <= own_near), "a lower bound for the path it serves"
+    assert np.array_equal(again.part, fresh.part) and np.array_equal(again.samples, fresh.samples)
+    # farther than the tolerance at one inner sample of each path: swept again, as a fresh memo would
+    far = near.copy()
+    far[first + 2, 3] += 10 * sweep.PATH_TOLERANCE
+    monkeypatch.setattr(sweep, "_PATHS", sweep.IdentityMemo())
+    own = check_paths(model, far, first, count)
+    monkeypatch.setattr(sweep, "_PATHS", sweep.IdentityMemo())
+    check_paths(model, near, first, count)  # the memo holds ``near``
+    refined.clear()
+    served = check_paths(model, far, first, count)
+    assert sum(refined) > 0
+    assert np.array_equal(served.clearance, own.clearance) and np.array_equal(served.at, own.at)
+    # another number of samples between the same ends: another path
+    k = int(np.flatnonzero(sampled)[0])
+    rows = near[first[k] : first[k] + per]
+    longer = np.concatenate([rows[:2], 0.5 * (rows[1:2] + rows[2:3]), rows[2:]])
+    refined.clear()
+    check_paths(model, longer, np.array([0]), np.array([per + 1]))
+    assert sum(refined) > 0

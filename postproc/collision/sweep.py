@@ -42,6 +42,15 @@ MAX_HALVINGS = 40  # of a piece in ``_refine``: far more than any finite motion 
 POSE_QUANTUM = 1e-9
 PARALLEL_ROWS = 2000  # poses per worker thread at least (``capsule_table``)
 POSE_MEMO_ROWS = 200_000  # poses kept per model by ``pose_table`` (10 bytes a capsule: 32 MB at 16)
+#: rad: ``check_paths`` serves a sampled path from the result of one swept before whose ends round to
+#: the same multiples of ``PATH_KEY``, with as many samples, each within ``PATH_TOLERANCE`` of ours on
+#: every axis (its clearance lowered by the most a capsule point moves over that much)
+PATH_KEY = 1e-6
+PATH_TOLERANCE = 1e-7
+#: samples of the swept paths kept per model by ``check_paths`` (48 bytes each: 48 MB); on the 20k
+#: benchmark the rounds sample about 18 000 and the motion checker finds 2 190 of its 2 399
+#: sampled CL motions among them
+PATH_MEMO_SAMPLES = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -214,7 +223,9 @@ def check_paths(
     capsules that this leaves open are checked at every sample, each piece between two samples is
     decided the same way, and a piece still undecided is cut in half in joint space, down to pieces
     along which no capsule point moves more than ``step`` (``_refine``: the bound of
-    ``check_joint_moves``, but capsule by capsule and only where needed)."""
+    ``check_joint_moves``, but capsule by capsule and only where needed). A path sampled before for
+    the same model and step, within ``PATH_TOLERANCE`` at every sample, is served from that result
+    (``_PathMemo``: the search and the motion checker sweep the same CL motions)."""
     s = default_step(model) if step is None else float(step)
     q = np.asarray(q, dtype=float)
     first = np.asarray(first, dtype=np.int64)
@@ -249,6 +260,10 @@ def check_paths(
     out_p = np.where(np.isfinite(out_c), caps.index[kb], -1).astype(np.int16)
     out_o = np.where(pick0, ends_o[:K][rk, kb], ends_o[K:][rk, kb]).astype(np.int16)
     todo = np.flatnonzero(~(out_c > 0.5 * s) & (count > 1))
+    # a path sampled before (the search sweeps the plan's CL motions, the motion checker the same
+    # motions of the program) is served from that result
+    memo = _PATHS.get(model, _PathMemo)
+    todo = memo.serve(q, first, count, todo, s, caps, (out_c, out_at, out_p, out_o, samples))
     if todo.size == 0:
         return SweepClearance(out_c, out_at, out_p, out_o, samples, np.ones(K, dtype=bool))
     rows = np.concatenate([np.arange(first[k], first[k] + count[k]) for k in todo.tolist()])
@@ -274,7 +289,91 @@ def check_paths(
         out_at[k] = (j - 1 - first[k] + at[i]) / max(1, count[k] - 1)
         out_p[k] = part[i]
         out_o[k] = obst[i]
+    memo.add(q, first, count, todo, s, (out_c, out_at, out_p, out_o, samples))
     return SweepClearance(out_c, out_at, out_p, out_o, samples, np.ones(K, dtype=bool))
+
+
+_Results = tuple[Array, Array, NDArray[np.int16], NDArray[np.int16], NDArray[np.int64]]
+
+
+class _PathMemo:
+    """The results of the paths ``check_paths`` sampled for one model: by their step, their number
+    of samples and their ends rounded to ``PATH_KEY``, each with its samples, so that a path is
+    served only from one that lies within ``PATH_TOLERANCE`` of it at every sample."""
+
+    def __init__(self) -> None:
+        self.index: dict[tuple[float, int, bytes], int] = {}
+        self.q: list[Array] = []  # per entry its samples (count, 6)
+        self.res: list[tuple[float, float, int, int, int]] = []  # clearance, at, part, obstacle, samples
+        self.held = 0  # samples kept
+        self.lock = threading.Lock()
+
+    @staticmethod
+    def _keys(q: Array, first: NDArray[np.int64], count: NDArray[np.int64], ks: NDArray[np.intp],
+              step: float) -> list[tuple[float, int, bytes]]:
+        ends = np.concatenate([q[first[ks]], q[first[ks] + count[ks] - 1]], axis=1)  # (n, 12)
+        r = np.rint(ends / PATH_KEY).astype(np.int64)
+        return [(step, int(c), row.tobytes()) for c, row in zip(count[ks].tolist(), r, strict=True)]
+
+    def serve(
+        self, q: Array, first: NDArray[np.int64], count: NDArray[np.int64], todo: NDArray[np.intp],
+        step: float, caps: Capsules, out: _Results,
+    ) -> NDArray[np.intp]:
+        """Fill ``out`` (``check_paths``' arrays) for the paths ``todo`` found here -> those left to
+        sweep. A served clearance is the kept one less the most any capsule point can
+        move between the two paths: joint-linear between samples, both paths lie within their
+        largest axis difference at the samples of each other all along."""
+        if todo.size == 0 or not self.index:
+            return todo
+        keys = self._keys(q, first, count, todo, step)
+        with self.lock:
+            at = np.array([self.index.get(k, -1) for k in keys], dtype=np.int64)
+            hit = np.flatnonzero(at >= 0)
+            kept = [self.q[e] for e in at[hit].tolist()]
+            res = [self.res[e] for e in at[hit].tolist()]
+        if hit.size == 0:
+            return todo
+        ks = todo[hit]
+        rows = np.concatenate([np.arange(first[k], first[k] + count[k]) for k in ks.tolist()])
+        diff = np.abs(q[rows] - np.concatenate(kept))  # (rows, 6)
+        starts = np.r_[0, np.cumsum(count[ks])[:-1]].astype(np.intp)
+        worst = np.maximum.reduceat(diff, starts, axis=0)  # (hits, 6) per axis, the largest difference
+        ok = worst.max(axis=1) <= PATH_TOLERANCE
+        shift = (worst @ caps.lever.T).max(axis=1)  # how far a capsule point can be apart
+        out_c, out_at, out_p, out_o, samples = out
+        for i in np.flatnonzero(ok).tolist():
+            k = int(ks[i])
+            c, a, p, o, n = res[i]
+            out_c[k], out_at[k], out_p[k], out_o[k], samples[k] = c - shift[i], a, p, o, n
+        return np.setdiff1d(todo, ks[ok])
+
+    def add(self, q: Array, first: NDArray[np.int64], count: NDArray[np.int64], ks: NDArray[np.intp],
+            step: float, out: _Results) -> None:
+        """Keep the results ``out`` of the paths ``ks`` just swept (all of them dropped first when
+        they would exceed ``PATH_MEMO_SAMPLES``)."""
+        n = int(count[ks].sum())
+        if ks.size == 0 or n > PATH_MEMO_SAMPLES:
+            return
+        keys = self._keys(q, first, count, ks, step)
+        out_c, out_at, out_p, out_o, samples = out
+        with self.lock:
+            if self.held + n > PATH_MEMO_SAMPLES:
+                self.index.clear()
+                self.q.clear()
+                self.res.clear()
+                self.held = 0
+            for key, k in zip(keys, ks.tolist(), strict=True):
+                if key in self.index:
+                    continue
+                self.index[key] = len(self.q)
+                self.q.append(q[first[k] : first[k] + count[k]].copy())
+                self.res.append(
+                    (float(out_c[k]), float(out_at[k]), int(out_p[k]), int(out_o[k]), int(samples[k]))
+                )
+                self.held += int(count[k])
+
+
+_PATHS: IdentityMemo[CollisionModel, _PathMemo] = IdentityMemo()  # a model's paths go with it
 
 
 def all_capsules(model: CollisionModel) -> Capsules:
