@@ -289,3 +289,22 @@ def test_a_sampled_path_is_swept_once_and_served_again_only_within_the_tolerance
     refined.clear()
     check_paths(model, longer, np.array([0]), np.array([per + 1]))
     assert sum(refined) > 0
+
+
+def test_the_pose_memo_finds_a_pose_by_its_key_never_by_its_hash_alone(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from postproc.collision import sweep
+
+    rng = np.random.default_rng(3)
+    keys = rng.integers(-(10**9), 10**9, (50, 6))
+    table = sweep._PoseTable(2)
+    table.add(keys[:30], rng.normal(size=(30, 2)), np.zeros((30, 2), dtype=np.int16))
+    table.add(keys[30:40], rng.normal(size=(10, 2)), np.ones((10, 2), dtype=np.int16))
+    assert np.array_equal(table.find(keys), np.r_[np.arange(40), np.full(10, -1)])
+    assert np.array_equal(table.O[table.find(keys[35:36])], np.ones((1, 2)))
+    # every hash alike: only the key decides
+    monkeypatch.setattr(sweep, "_pose_hash", lambda k: np.zeros(k.shape[0], dtype=np.uint64))
+    same = sweep._PoseTable(2)
+    same.add(keys[:1], np.zeros((1, 2)), np.zeros((1, 2), dtype=np.int16))
+    assert same.find(keys[:2]).tolist() == [0, -1]

@@ -445,14 +445,64 @@ def _capsule_table(
     return lo, ob
 
 
+class _PoseTable:
+    """The capsule tables of one resolution: rows in the order they came, the poses' keys (their
+    axis values as multiples of ``POSE_QUANTUM``) found through their hashes kept sorted."""
+
+    def __init__(self, K: int) -> None:
+        self.n = 0
+        self.keys = np.zeros((0, 6), dtype=np.int64)
+        self.C: Array = np.zeros((0, K))
+        self.O: NDArray[np.int16] = np.zeros((0, K), dtype=np.int16)
+        self.hashes = np.zeros(0, dtype=np.uint64)  # sorted
+        self.rows = np.zeros(0, dtype=np.int64)  # the row of each sorted hash
+
+    def find(self, key: NDArray[np.int64]) -> NDArray[np.int64]:
+        """``key (m, 6)`` -> ``(m,)`` the row of each pose, −1 where it has none."""
+        if self.n == 0 or key.shape[0] == 0:
+            return np.full(key.shape[0], -1, dtype=np.int64)
+        h = _pose_hash(key)
+        pos = np.minimum(np.searchsorted(self.hashes, h), self.n - 1)
+        row = self.rows[pos]
+        ok = (self.hashes[pos] == h) & (self.keys[row] == key).all(axis=1)  # a hash is not a key
+        return np.where(ok, row, -1)
+
+    def add(self, key: NDArray[np.int64], C: Array, O: NDArray[np.int16]) -> None:
+        """Append the tables ``C, O (u, K)`` of the distinct poses ``key (u, 6)``."""
+        u = key.shape[0]
+        if self.n + u > self.keys.shape[0]:  # room for twice as many rows
+            cap = max(2 * (self.n + u), 1024)
+            for name in ("keys", "C", "O"):
+                old = getattr(self, name)
+                grown = np.empty((cap, old.shape[1]), dtype=old.dtype)
+                grown[: self.n] = old[: self.n]
+                setattr(self, name, grown)
+        self.keys[self.n : self.n + u], self.C[self.n : self.n + u], self.O[self.n : self.n + u] = key, C, O
+        h = _pose_hash(key)
+        order = np.argsort(h, kind="stable")
+        at = np.searchsorted(self.hashes, h[order])
+        self.hashes = np.insert(self.hashes, at, h[order])
+        self.rows = np.insert(self.rows, at, self.n + order)
+        self.n += u
+
+
+def _pose_hash(key: NDArray[np.int64]) -> NDArray[np.uint64]:
+    """``(m, 6)`` int64 -> ``(m,)`` a 64-bit mix of each row (multiplications wrap around)."""
+    k = key.view(np.uint64)
+    h = np.full(key.shape[0], 0x9E3779B97F4A7C15, dtype=np.uint64)
+    for i in range(6):
+        h ^= k[:, i]
+        h *= np.uint64(0xBF58476D1CE4E5B9)
+        h ^= h >> np.uint64(31)
+    return h
+
+
 class _PoseMemo:
-    """The capsule tables of the poses ``pose_table`` resolved for one model, by their axis values
-    rounded to ``POSE_QUANTUM`` and the resolution asked for."""
+    """The capsule tables of the poses ``pose_table`` resolved for one model, by the resolution
+    asked for and their axis values rounded to ``POSE_QUANTUM``."""
 
     def __init__(self) -> None:
-        self.rows: dict[tuple[float, bytes], int] = {}
-        self.C: Array = np.zeros((0, 0))
-        self.O: NDArray[np.int16] = np.zeros((0, 0), dtype=np.int16)
+        self.tables: dict[float, _PoseTable] = {}
         self.lock = threading.Lock()
 
 
@@ -470,15 +520,17 @@ def pose_table(model: CollisionModel, q: Array, exact_below: float) -> tuple[Arr
     q = np.asarray(q, dtype=float)
     n, K = q.shape[0], len(caps)
     key = np.rint(q / POSE_QUANTUM).astype(np.int64)
-    tag = [(exact_below, k.tobytes()) for k in key]
     memo = _MEMOS.get(model, _PoseMemo)
     out_c = np.empty((n, K))
     out_o = np.empty((n, K), dtype=np.int16)
     with memo.lock:
-        at = np.array([memo.rows.get(t, -1) for t in tag], dtype=np.int64)
+        table = memo.tables.get(exact_below)
+        usable = table is not None and table.C.shape[1] == K
+        at = table.find(key) if table is not None and usable else np.full(n, -1, dtype=np.int64)
         hit = np.flatnonzero(at >= 0)
         if hit.size:
-            out_c[hit], out_o[hit] = memo.C[at[hit]], memo.O[at[hit]]
+            assert table is not None
+            out_c[hit], out_o[hit] = table.C[at[hit]], table.O[at[hit]]
     miss = np.flatnonzero(at < 0)
     if miss.size == 0:
         return out_c, out_o
@@ -487,14 +539,14 @@ def pose_table(model: CollisionModel, q: Array, exact_below: float) -> tuple[Arr
     C = C - POSE_QUANTUM * caps.lever.sum(axis=1)
     out_c[miss], out_o[miss] = C[inverse.ravel()], O[inverse.ravel()]
     with memo.lock:
-        if len(memo.rows) + first.size > POSE_MEMO_ROWS or memo.C.shape[1:] != (K,):
-            memo.rows.clear()  # full (or another set of capsules): start again
-            memo.C, memo.O = np.zeros((0, K)), np.zeros((0, K), dtype=np.int16)
-        base = memo.C.shape[0]
-        memo.C = np.concatenate([memo.C, C])
-        memo.O = np.concatenate([memo.O, O])
-        for i, j in enumerate(miss[first].tolist()):
-            memo.rows[tag[j]] = base + i
+        held = sum(t.n for t in memo.tables.values())
+        table = memo.tables.get(exact_below)
+        if held + first.size > POSE_MEMO_ROWS or (table is not None and table.C.shape[1] != K):
+            memo.tables.clear()  # full (or another set of capsules): start again
+        table = memo.tables.setdefault(exact_below, _PoseTable(K))
+        new = key[miss[first]]
+        fresh = table.find(new) < 0  # another thread may have added some meanwhile
+        table.add(new[fresh], C[fresh], O[fresh])
     return out_c, out_o
 
 
