@@ -224,6 +224,32 @@ def test_a_wide_joint_that_would_wind_up_is_kept_within_one_turn():
     assert np.abs(np.diff(plan.q, axis=0)).max() < np.pi  # no whole-turn jumps anywhere
 
 
+def test_a_segments_wind_up_is_found_once_per_path_and_again_for_another(monkeypatch):
+    """The rounds take every segment's final path again, most of them unchanged: ``windup`` keeps
+    its answer per problem, segment, branch and path, the same as computed afresh, and computes
+    again for another path (also one with the same indices in another integer type: the same)."""
+    from postproc.optimise import turns
+    from postproc.optimise.problem import build_problem
+
+    problem = build_problem(_windup_path(), make_cell())
+    plan = optimise(_windup_path(), make_cell())
+    lo, hi = 0, len(plan.gamma)
+    step = problem.grid[1] - problem.grid[0]
+    pth = np.rint((np.asarray(plan.gamma) - problem.grid[0]) / step).astype(np.int64) % problem.M
+    b = int(plan.branch[0])
+    calls = []
+    real = turns._windup
+    monkeypatch.setattr(turns, "_windup", lambda *a: calls.append(a[1:4]) or real(*a))
+    first = turns.windup(problem, lo, hi, b, pth)
+    assert first == real(problem, lo, hi, b, pth) and calls == [(lo, hi, b)]
+    assert turns.windup(problem, lo, hi, b, pth.astype(np.int16)) == first and len(calls) == 1
+    other = pth.copy()
+    other[hi // 2] = (other[hi // 2] + 1) % problem.M
+    assert turns.windup(problem, lo, hi, b, other) == real(problem, lo, hi, b, other) and len(calls) == 2
+    assert turns.windup(build_problem(_windup_path(), make_cell()), lo, hi, b, pth) == first
+    assert len(calls) == 3, "another problem: computed again"
+
+
 def test_flipped_wrist_shares_masks_only_where_they_are_equal():
     """The optimiser copies the no-flip branch's transition masks to the flipped twin; compare
     with masks computed from the flipped joint values themselves."""

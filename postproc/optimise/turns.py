@@ -6,10 +6,13 @@ in the largest gap of the angles it visits, inside the limits (ours)."""
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 from numpy.typing import NDArray
 
 from postproc.errors import InfeasiblePoint, UnreachableError
+from postproc.memo import IdentityMemo
 from postproc.optimise import dp
 from postproc.optimise.problem import Problem
 from postproc.optimise.store import CandidateStore
@@ -18,10 +21,30 @@ from postproc.robot import kinematics
 F64 = NDArray[np.float64]
 
 
-def windup(problem: Problem, lo: int, hi: int, b: int, pth: NDArray[np.int64]) -> list[tuple[int, float]]:
+#: (segment, branch, path) results ``windup`` keeps per problem: the rounds of the collision check
+#: and of the safe-motion stage take the final paths of every segment again, most of them unchanged
+WINDUP_MEMO = 100_000
+_Key = tuple[int, int, int, bytes]
+_WINDUPS: IdentityMemo[Problem, dict[_Key, tuple[tuple[int, float], ...]]] = IdentityMemo()
+
+
+def windup(problem: Problem, lo: int, hi: int, b: int, pth: NDArray[np.integer]) -> list[tuple[int, float]]:
     """Wide joints whose continuously unwrapped values along the planned segment (points lo..hi,
     branch b, grid indices ``pth (L,)``) do not fit their limits for any whole-turn shift, each
-    with a seam angle for ``reseam``."""
+    with a seam angle for ``reseam``. Computed once per problem, segment, branch and path (the
+    path by a 128-bit digest of its indices)."""
+    memo = _WINDUPS.get(problem, dict)
+    path = np.ascontiguousarray(pth, dtype=np.int64)
+    key = (lo, hi, b, hashlib.blake2b(path.tobytes(), digest_size=16).digest())
+    known = memo.get(key)
+    if known is None:
+        if len(memo) >= WINDUP_MEMO:
+            memo.clear()
+        known = memo[key] = tuple(_windup(problem, lo, hi, b, path))
+    return list(known)
+
+
+def _windup(problem: Problem, lo: int, hi: int, b: int, pth: NDArray[np.int64]) -> list[tuple[int, float]]:
     kp = problem.kp
     _, Tf = problem.poses_at(problem.grid[pth], lo, hi)
     q = kinematics.ik(problem.cell.robot, Tf)[:, b]  # (L, 6) in [-π, π)
