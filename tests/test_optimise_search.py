@@ -406,13 +406,13 @@ def test_the_programme_in_small_batches_gives_the_same_plan(monkeypatch):
     whole = optimise(tp, make_cell())
     monkeypatch.setattr(choose, "SOLVE_CELLS", 1)
     sizes: list[int] = []
-    solve_many = dp.solve_many
+    solve_kept = dp.solve_kept
 
-    def counted(data, *args):
+    def counted(data, *args, **kwargs):
         sizes.append(len(data))
-        return solve_many(data, *args)
+        return solve_kept(data, *args, **kwargs)
 
-    monkeypatch.setattr(dp, "solve_many", counted)
+    monkeypatch.setattr(dp, "solve_kept", counted)
     alone = optimise(tp, make_cell())
     assert sizes and max(sizes) == 1
     np.testing.assert_array_equal(whole.gamma, alone.gamma)

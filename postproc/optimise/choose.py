@@ -11,6 +11,7 @@ departure state, γ free): the final γ per point is the arrival, the departures
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Mapping
 from concurrent.futures import ThreadPoolExecutor
@@ -33,14 +34,66 @@ PENALTY = 1e-4  # |Δγ| penalty per grid step, as a fraction of the median feas
 SOLVE_CELLS = 1 << 23
 
 
+#: bytes of forward state (``dp.Forward``: back-pointers, the values every ``dp.CHECKPOINT`` rows,
+#: the feasible γ and reach bits, about 1.4 bytes per (point, γ) for ``sum``) the programmes of
+#: the collision rounds keep (``choose(..., keep=True)``), so that a segment a mark changed is
+#: resumed at its first changed row instead of solved again from its start (``stale``); beyond
+#: it a segment is solved from its start as without. The 20k-point bench keeps 8.4 MiB (20 039
+#: rows of one branch at M = 360, and the branches that a mark makes differ from their twins)
+KEEP_BYTES = 64 << 20
+
+
+#: a programme's kept forward state and the store's ``mask_edits`` when it was solved
+Kept = tuple[dp.Forward, int]
 #: one programme's result: value, γ path ``(L,)`` (grid indices, int16 on grids below 32 768
-#: values) and packed reach (``sum`` only)
-Result = tuple[float, NDArray[np.signedinteger] | None, NDArray[np.uint8] | None]
+#: values), packed reach (``sum`` only) and its kept forward state (or None); a *stale* result
+#: (value NaN: a mark changed its segment since, ``stale``) holds only the forward state, which
+#: the next call resumes from
+Result = tuple[float, NDArray[np.signedinteger] | None, NDArray[np.uint8] | None, Kept | None]
 #: programme results by ``(lo, hi, branch)``; under branch −1 the segment's live branches (those
-#: with a feasible candidate on it: ``CandidateStore.alive_in``) as ``(0.0, None, live (8,) uint8)``
+#: with a feasible candidate on it: ``CandidateStore.alive_in``) as ``(0.0, None, live (8,) uint8,
+#: None)``
 Solved = dict[tuple[int, int, int], Result]
 #: programmes to solve by ``(segment index, branch)``
 Jobs = list[tuple[int, int]]
+
+
+def stale(solved: Solved, key: tuple[int, int, int]) -> None:
+    """The result ``solved[key]`` is out of date (its segment's candidates changed): dropped, and
+    its forward state, if kept, left behind for the next ``choose`` to resume from (at the first
+    row whose feasible γ differ: ``dp.first_change``)."""
+    res = solved.pop(key)
+    if res[3] is not None:
+        solved[key] = (np.nan, None, None, res[3])
+
+
+def _is_stale(res: Result | None) -> bool:
+    return res is not None and bool(np.isnan(res[0]))
+
+
+def _kept_bytes(solved: Solved) -> int:
+    """Bytes of the forward states kept in ``solved`` (a twin's shared one counted once)."""
+    seen: dict[int, int] = {}
+    for res in solved.values():
+        if res[3] is not None:
+            seen[id(res[3][0])] = res[3][0].nbytes
+    return sum(seen.values())
+
+
+class _Budget:
+    """What is left of ``KEEP_BYTES`` for the forward states of one ``choose`` call (its workers
+    take from it)."""
+
+    def __init__(self, left: int) -> None:
+        self.left = left
+        self._lock = threading.Lock()
+
+    def take(self, nbytes: int) -> bool:
+        with self._lock:
+            if nbytes > self.left:
+                return False
+            self.left -= nbytes
+            return True
 
 
 def unpack_reach(packed: NDArray[np.uint8], M: int) -> NDArray[np.bool_]:
@@ -93,14 +146,19 @@ def choose(
     timings: Timings | None = None,
     progress: Progress | None = None,
     summaries: Summaries | None = None,
+    keep: bool = False,
 ) -> Choice:
     """Solve every segment ``segs`` (the programme's ranges) for every live branch (the distinct
     ones only: a wrist twin with the same feasibility and masks has the same optimum), then pick
     the branch per segment or for the whole path. ``solved``: results of earlier calls by ``(lo,
     hi, branch)``, reused and added to (the safe-motion rounds solve mostly the same segments
     again). ``summaries`` (a windowed store): what the last pass needs of each segment read here
-    is kept there (``summary``), so that the last pass does not evaluate it again. Raises
-    ``UnreachableError`` (with ``warnings`` in its failure plan) when no branch serves."""
+    is kept there (``summary``), so that the last pass does not evaluate it again. ``keep``: the
+    programmes' forward states are kept with their results (``KEEP_BYTES`` at most; not with a
+    windowed store), so that a segment whose result went ``stale`` is resumed at its first changed
+    row; a stale result's state is used only on the masks it was solved on (``mask_edits``), and
+    gives the same numbers as a solve from the start. Raises ``UnreachableError`` (with
+    ``warnings`` in its failure plan) when no branch serves."""
     timings = Timings() if timings is None else timings
     t0 = time.perf_counter()
     st = store
@@ -114,11 +172,14 @@ def choose(
     memo: Solved = {} if solved is None else solved
     # results of segments that are not among these any more (the rounds only merge segments:
     # those never come back) are dropped, so that the packed reach kept does not grow with them
-    keep = set(segs)
-    for key in [key for key in memo if (key[0], key[1]) not in keep]:
+    current = set(segs)
+    for key in [key for key in memo if (key[0], key[1]) not in current]:
         del memo[key]
     if summaries is not None:
-        summaries.keep_only(keep)
+        summaries.keep_only(current)
+    edits = st.mask_edits
+    budget = _Budget(KEEP_BYTES - _kept_bytes(memo) if keep and not problem.windowed else 0)
+
     def solve(part: list[int]) -> tuple[Jobs, dict[tuple[int, int], int], list[Result], Solved]:
         # segment by segment (each segment's candidates read once: a windowed store evaluates
         # them again), the programmes in batches of at most SOLVE_CELLS (point, γ) cells: the
@@ -132,6 +193,8 @@ def choose(
         new: dict[tuple[int, int], Result] = {}
         todo: list[tuple[int, int]] = []
         data: list[tuple[NDArray[np.float32], NDArray[np.unsignedinteger]]] = []
+        resume: list[dp.Forward | None] = []  # the stale results' forward states
+        keeps: list[bool] = []
         cells = 0
         # windows whose summaries wait for their programmes: (segment, first point, window,
         # store version, {live branch: the branch whose programme serves it})
@@ -140,16 +203,21 @@ def choose(
 
         def flush() -> None:
             nonlocal cells, held
-            for job, (v, pth, rch) in zip(
-                todo, dp.solve_many(data, problem.D, penalty, problem.objective), strict=True
-            ):
+            solutions = dp.solve_kept(data, problem.D, penalty, problem.objective, resume=resume, keep=keeps)
+            for job, ((v, pth, rch), fw, _) in zip(todo, solutions, strict=True):
                 # kept small while the rounds run: the grid index as int16, the reach as bits
                 small: NDArray[np.signedinteger] | None = None
                 if pth is not None:
                     small = pth.astype(np.int16) if problem.M < 1 << 15 else pth
-                new[job] = (v, small, None if rch is None else np.packbits(rch, axis=1))
+                if fw is not None and fw.reach is not None:
+                    packed: NDArray[np.uint8] | None = fw.reach  # the same bits, held once
+                else:
+                    packed = None if rch is None else np.packbits(rch, axis=1)
+                new[job] = (v, small, packed, None if fw is None else (fw, edits))
             todo.clear()
             data.clear()
+            resume.clear()
+            keeps.clear()
             cells = 0
             if summaries is not None:
                 for si, off, w, version, serves in waiting:
@@ -190,7 +258,7 @@ def choose(
             off, w = st.window(lo, hi, keep=False, one_q=summaries is not None)
             a, z = lo - off, hi - off
             live = w.alive_in(a, z)
-            lives[lo, hi, -1] = (0.0, None, np.asarray(live, dtype=np.uint8))
+            lives[lo, hi, -1] = (0.0, None, np.asarray(live, dtype=np.uint8), None)
             serves: dict[int, int] = {}  # live branch -> the branch whose programme serves it
             for b in np.flatnonzero(live).tolist():
                 t = b - 1
@@ -206,12 +274,18 @@ def choose(
                     serves[b] = b
             for b in uniq:
                 uniq_jobs.append((si, b))
-                if (lo, hi, b) in memo:
+                res = memo.get((lo, hi, b))
+                if res is not None and not _is_stale(res):
                     continue
                 if todo and cells + size > SOLVE_CELLS:
                     flush()
                 todo.append((si, b))
                 data.append((w.kappa(b, a, z), w.masks(b, a, z)))
+                kept = None if res is None else res[3]
+                # a forward state serves only on the masks it was solved on (a wind-up seam
+                # rewrites them: then every result is dropped anyway)
+                resume.append(kept[0] if kept is not None and kept[1] == edits else None)
+                keeps.append(budget.take(dp.forward_bytes(hi - lo, problem.M, problem.objective)))
                 cells += size
             if summaries is not None:
                 waiting.append((si, off, w, version, serves))
@@ -241,7 +315,7 @@ def choose(
             memo[(*segs[si], b)] = by_job[si, t]
         for (si, b), res in by_job.items():
             memo[(*segs[si], b)] = res
-            v, pth, rch = res
+            v, pth, rch, _ = res
             if problem.objective == "maxmin":
                 bott[b, si] = v
             else:
@@ -249,6 +323,9 @@ def choose(
                 assert pth is not None and rch is not None
                 paths[si, b] = pth
                 reaches[si, b] = rch
+    # the stale results left are those of branches no longer live on their segment
+    for key in [key for key, res in memo.items() if _is_stale(res)]:
+        del memo[key]
     for (si, b), t in same.items():
         bott[b, si], values[b, si] = bott[t, si], values[t, si]
         if (si, t) in paths:

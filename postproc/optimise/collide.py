@@ -171,7 +171,7 @@ def avoid(problem: Problem, store: CandidateStore, timings: Timings) -> tuple[Av
                 solved.clear()
                 edits = store.mask_edits
             t0, counted = time.perf_counter(), sum(timings.seconds.values())
-            choice = choose.choose(problem, store, segs, solved, timings=timings)
+            choice = choose.choose(problem, store, segs, solved, timings=timings, keep=True)
             final = choose.final_paths(problem, store, choice)
             path = final.path
             rows = assemble.rows(problem, store, choice, final, (), timings.seconds)
@@ -248,12 +248,13 @@ def recheck(
 
 
 def _drop_stale(solved: choose.Solved, points: I64) -> None:
-    """Drop from ``solved`` the results of the segments ``[lo, hi)`` holding one of ``points``."""
+    """The results in ``solved`` of the segments ``[lo, hi)`` holding one of ``points`` go stale
+    (``choose.stale``: solved again, resumed where their forward state was kept)."""
     pts = np.unique(points)
     for key in list(solved):
         at = int(np.searchsorted(pts, key[0]))  # the first marked point at or after lo
         if at < pts.size and pts[at] < key[1]:
-            del solved[key]
+            choose.stale(solved, key)
 
 
 class _Proven:

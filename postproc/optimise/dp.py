@@ -22,6 +22,7 @@ over the points.  Memory is O(B·L·M) small numbers: back-pointers int8 (offset
 from __future__ import annotations
 
 from collections.abc import Iterable
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -170,6 +171,90 @@ def _additive(masks: MASK, K: int, pen: NDArray[np.float32]) -> NDArray[np.float
     return np.where(_unpack(masks, K), -pen, NEG).astype(np.float32)
 
 
+#: rows between the forward values a kept programme holds (``Forward``): a resumed one starts
+#: at the last of them before its first changed row, so it solves at most this many rows more than
+#: the changed ones (4 / CHECKPOINT bytes per (row, γ) kept: 0.25 at 16, besides 1 of back-pointers)
+CHECKPOINT = 16
+
+
+@dataclass(frozen=True)
+class Forward:
+    """What a solved segment's programme keeps so that it can be resumed at a changed row instead
+    of solved again from its start: the value at rows < r depends only on κ and masks of rows < r.
+
+    ``feasible (L, ceil(M / 8))`` uint8 the γ it counted as feasible per row, bit-packed along γ (κ
+    not NaN and not below ``floor``); ``saved (ceil(L / CHECKPOINT) - 1, M)`` float32 the forward
+    value ``V`` (sum) or ``W`` (bottleneck) at rows CHECKPOINT, 2·CHECKPOINT, …; ``back (L, M)``
+    int8 the back-pointers (sum; None for the bottleneck); ``value``, ``path (L,)`` and the packed
+    reach ``reach (L, ceil(M / 8))`` uint8 its result (sum; None for the bottleneck), and the
+    programme's parameters (``D``, ``penalty``, ``objective``, ``floor``).
+
+    Resuming is exact only where κ and the masks of the rows before the first changed row are
+    those it was solved on: the caller's guarantee for the masks and the κ values; the feasibility
+    is compared here (``first_change``)."""
+
+    feasible: NDArray[np.uint8]
+    saved: F32
+    back: NDArray[np.int8] | None
+    value: float
+    path: NDArray[np.int64] | None
+    reach: NDArray[np.uint8] | None
+    D: int
+    penalty: float
+    objective: str
+    floor: float | None
+
+    @property
+    def nbytes(self) -> int:
+        arrays = (self.feasible, self.saved, self.back, self.path, self.reach)
+        return sum(a.nbytes for a in arrays if a is not None)
+
+
+def forward_bytes(L: int, M: int, objective: str) -> int:
+    """Bytes of the ``Forward`` of a segment of ``L`` points on an ``M``-value grid (at most)."""
+    packed = L * ((M + 7) // 8)
+    saved = max(0, -(-L // CHECKPOINT) - 1) * M * 4
+    if objective == "maxmin":
+        return packed + saved
+    return 2 * packed + saved + L * M + L * 8
+
+
+def _feasible_bits(kappa: F32, floor: float | None) -> NDArray[np.uint8]:
+    """``kappa (L, M)`` -> ``(L, ceil(M / 8))`` the feasible γ per row (as the programmes count
+    them: κ not NaN and not below ``floor``), bit-packed along γ."""
+    ok = ~np.isnan(kappa)
+    if floor is not None:
+        ok &= ~(kappa < np.float32(floor))
+    return np.packbits(ok, axis=1)
+
+
+def first_change(forward: Forward, kappa: F32) -> int:
+    """The first row of ``kappa (L, M)`` whose feasible γ differ from those ``forward`` was solved
+    on (L if none): the row a resumed programme must solve again from."""
+    now = _feasible_bits(kappa, forward.floor)
+    diff = np.flatnonzero((now != forward.feasible).any(axis=1))
+    return int(diff[0]) if diff.size else int(kappa.shape[0])
+
+
+def _resumable(forward: Forward | None, kappa: F32, D: int, penalty: float, objective: str,
+               floor: float | None) -> bool:
+    return (
+        forward is not None
+        and forward.feasible.shape == (kappa.shape[0], (kappa.shape[1] + 7) // 8)
+        and forward.saved.shape[1] == kappa.shape[1]
+        and forward.D == D
+        and forward.penalty == penalty
+        and forward.objective == objective
+        and forward.floor == floor
+    )
+
+
+def _start_row(r: int) -> int:
+    """The row a programme whose first changed row is ``r`` (≥ 1) resumes after: the last row
+    with a kept value before r (0: from the segment's start, whose value is its κ)."""
+    return CHECKPOINT * ((r - 1) // CHECKPOINT)
+
+
 def viterbi_sum(
     kappa: F32,
     masks: MASK,
@@ -177,12 +262,23 @@ def viterbi_sum(
     penalty: float,
     floor: float | None = None,
     reach: NDArray[np.bool_] | None = None,
+    *,
+    start: NDArray[np.int64] | None = None,
+    back: NDArray[np.int8] | None = None,
+    saved: F32 | None = None,
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Sum objective over a segment, for a batch: ``kappa (B, L, M)``, ``masks (B, L, M)``.
 
     ``floor``: κ below it counts as infeasible (the maxmin programme's second stage).
     ``reach (B, L, M)``: if given, filled with ``V_j(g) > −inf`` — the states reachable from the
     segment start (``reachable`` when ``floor`` is None).
+    Resuming (``start (B,)`` rows, ascending; default all 0): row ``b`` is solved from row
+    ``start[b] + 1`` on, from the forward values kept at row ``start[b]`` (``saved[b, start[b] //
+    CHECKPOINT - 1]``, a multiple of ``CHECKPOINT``), with its back-pointers ``back[b, :start[b] +
+    1]`` and reach ``reach[b, :start[b] + 1]`` as the caller filled them. ``back (B, L, M)`` int8
+    and ``saved (B, ceil(L / CHECKPOINT) - 1, M)`` float32, if given, are filled with the
+    back-pointers and the values at rows CHECKPOINT, 2·CHECKPOINT, … (what a later call resumes
+    from). The values are the same numbers as solved from the start.
     Returns ``(value (B,), path (B, L))``: the optimum of Σκ − penalty·Σ|Δg| (−inf and path −1
     where no feasible sequence exists) and the grid index per point.
     """
@@ -193,36 +289,46 @@ def viterbi_sum(
     kap = np.where(np.isnan(kappa), NEG, kappa).astype(np.float32)
     if floor is not None:
         kap[kap < np.float32(floor)] = NEG
-    back = np.zeros((B, L, M), dtype=np.int8)
+    starts = np.zeros(B, dtype=np.int64) if start is None else np.asarray(start, dtype=np.int64)
+    if np.any(np.diff(starts) < 0):
+        raise ValueError("viterbi_sum: start rows must be ascending")
+    back = np.zeros((B, L, M), dtype=np.int8) if back is None else back
     V = kap[:, 0].copy()
+    for b in np.flatnonzero(starts > 0).tolist():
+        assert saved is not None
+        V[b] = saved[b, starts[b] // CHECKPOINT - 1]
     if reach is not None:
-        reach[:, 0] = V > NEG
+        fresh = starts == 0
+        reach[fresh, 0] = V[fresh] > NEG
     chunk = _chunk(B, M, K)
     # Fast form (offsets first, max by an elementwise reduction, the first offset that attains it
     # by a comparison): the same numbers as argmax / max over the last axis whenever no candidate
     # is NaN, which needs a +inf κ (+inf + −inf); otherwise the plain form.
     fast = D < M and not np.isposinf(kap).any()
     ext = np.empty((B, M + 2 * D), dtype=np.float32)
-    for c0 in range(1, L, chunk):
+    first = int(starts.min(initial=0)) + 1 if B else 1
+    for c0 in range(first, L, chunk):
         c1 = min(L, c0 + chunk)
-        add = _additive(masks[:, c0:c1], K, pen)  # (B, c, M, K)
-        if fast:
-            addT = _offset_first(add)  # (c, K, B, M)
-            for j in range(c0, c1):
-                cand = _planes(V, D, ext) + addT[j - c0]  # (K, B, M)
-                best = np.maximum.reduce(cand, axis=0)  # (B, M)
-                back[:, j] = np.argmax(cand == best, axis=0)
-                V = kap[:, j] + best
-                if reach is not None:
-                    reach[:, j] = V > NEG
-            continue
+        # the rows of the batch that are solved somewhere in this chunk: those resumed before c1 − 1
+        live = int(np.searchsorted(starts, c1 - 1, side="left"))
+        add = _additive(masks[:live, c0:c1], K, pen)  # (live, c, M, K)
+        addT = _offset_first(add) if fast else add  # fast: (c, K, live, M)
         for j in range(c0, c1):
-            cand = V[:, idx] + add[:, j - c0]  # (B, M, K)
-            k = np.argmax(cand, axis=-1)  # (B, M)
-            back[:, j] = k
-            V = kap[:, j] + cand.max(axis=-1)
+            n = int(np.searchsorted(starts, j, side="left"))  # the rows solved at row j
+            Vn = V[:n]
+            if fast:
+                cand = _planes(Vn, D, ext[:n]) + addT[j - c0][:, :n]  # (K, n, M)
+                best = np.maximum.reduce(cand, axis=0)  # (n, M)
+                back[:n, j] = np.argmax(cand == best, axis=0)
+            else:
+                cand = Vn[:, idx] + add[:n, j - c0]  # (n, M, K)
+                back[:n, j] = np.argmax(cand, axis=-1)
+                best = cand.max(axis=-1)
+            V[:n] = kap[:n, j] + best
             if reach is not None:
-                reach[:, j] = V > NEG
+                reach[:n, j] = V[:n] > NEG
+            if saved is not None and j % CHECKPOINT == 0:
+                saved[:n, j // CHECKPOINT - 1] = V[:n]
     end = np.argmax(V, axis=-1)
     value = V[np.arange(B), end].astype(np.float64)
     path = np.empty((B, L), dtype=np.int64)
@@ -235,27 +341,47 @@ def viterbi_sum(
     return value, path
 
 
-def bottleneck(kappa: F32, masks: MASK, D: int) -> NDArray[np.float64]:
-    """The best achievable worst κ along a segment (B,) (−inf if no feasible sequence exists)."""
+def bottleneck(
+    kappa: F32,
+    masks: MASK,
+    D: int,
+    *,
+    start: NDArray[np.int64] | None = None,
+    saved: F32 | None = None,
+) -> NDArray[np.float64]:
+    """The best achievable worst κ along a segment (B,) (−inf if no feasible sequence exists).
+    ``start``, ``saved``: resuming from and keeping the forward values ``W``, as in
+    ``viterbi_sum``."""
     B, L, M = kappa.shape
     K = 2 * D + 1
     idx = _window_index(M, D)
     zero = np.zeros(K, dtype=np.float32)
     kap = np.where(np.isnan(kappa), NEG, kappa).astype(np.float32)
+    starts = np.zeros(B, dtype=np.int64) if start is None else np.asarray(start, dtype=np.int64)
+    if np.any(np.diff(starts) < 0):
+        raise ValueError("bottleneck: start rows must be ascending")
     W = kap[:, 0].copy()
+    for b in np.flatnonzero(starts > 0).tolist():
+        assert saved is not None
+        W[b] = saved[b, starts[b] // CHECKPOINT - 1]
     chunk = _chunk(B, M, K)
     ext = np.empty((B, M + 2 * D), dtype=np.float32)
-    for c0 in range(1, L, chunk):
+    first = int(starts.min(initial=0)) + 1 if B else 1
+    for c0 in range(first, L, chunk):
         c1 = min(L, c0 + chunk)
-        add = _additive(masks[:, c0:c1], K, zero)  # (B, c, M, K)
-        if D >= M:  # windows wider than the grid: the plain gather
-            for j in range(c0, c1):
-                W = np.minimum(kap[:, j], (W[:, idx] + add[:, j - c0]).max(axis=-1))
-            continue
-        addT = _offset_first(add)  # (c, K, B, M)
+        live = int(np.searchsorted(starts, c1 - 1, side="left"))
+        add = _additive(masks[:live, c0:c1], K, zero)  # (live, c, M, K)
+        addT = _offset_first(add) if D < M else add  # (c, K, live, M)
         for j in range(c0, c1):
-            # max over the offsets as an elementwise reduction (NaN propagates as in .max)
-            W = np.minimum(kap[:, j], np.maximum.reduce(_planes(W, D, ext) + addT[j - c0], axis=0))
+            n = int(np.searchsorted(starts, j, side="left"))
+            if D >= M:  # windows wider than the grid: the plain gather
+                W[:n] = np.minimum(kap[:n, j], (W[:n][:, idx] + add[:n, j - c0]).max(axis=-1))
+            else:
+                # max over the offsets as an elementwise reduction (NaN propagates as in .max)
+                best = np.maximum.reduce(_planes(W[:n], D, ext[:n]) + addT[j - c0][:, :n], axis=0)
+                W[:n] = np.minimum(kap[:n, j], best)
+            if saved is not None and j % CHECKPOINT == 0:
+                saved[:n, j // CHECKPOINT - 1] = W[:n]
     return W.max(axis=-1).astype(np.float64)
 
 
@@ -280,13 +406,18 @@ def reachable(kappa: F32, masks: MASK, D: int) -> NDArray[np.bool_]:
     return out
 
 
+#: one programme's result in ``solve_many``: value, γ path ``(L,)`` and reachable γ ``(L, M)``
+#: (``sum`` only)
+Solution = tuple[float, NDArray[np.int64] | None, NDArray[np.bool_] | None]
+
+
 def solve_many(
     jobs: list[tuple[F32, MASK]],
     D: int,
     penalty: float,
     objective: str,
     floor: float | None = None,
-) -> list[tuple[float, NDArray[np.int64] | None, NDArray[np.bool_] | None]]:
+) -> list[Solution]:
     """Solve many independent segments at once: ``jobs`` of ``(kappa (L, M), masks (L, M))``.
 
     Segments of similar length (within a factor 2) are padded to a common length and solved as
@@ -296,35 +427,115 @@ def solve_many(
     for ``objective == "maxmin"`` the bottleneck value and no path; for ``"sum"`` the Viterbi
     value, path and reachable states (``viterbi_sum``).
     """
-    out: list[tuple[float, NDArray[np.int64] | None, NDArray[np.bool_] | None]] = [
-        (-np.inf, None, None)
-    ] * len(jobs)
+    return [sol for sol, _, _ in solve_kept(jobs, D, penalty, objective, floor)]
+
+
+def solve_kept(
+    jobs: list[tuple[F32, MASK]],
+    D: int,
+    penalty: float,
+    objective: str,
+    floor: float | None = None,
+    resume: list[Forward | None] | None = None,
+    keep: list[bool] | None = None,
+) -> list[tuple[Solution, Forward | None, int]]:
+    """``solve_many`` that resumes and keeps programmes: ``resume[i]`` the ``Forward`` job i was
+    solved with before (or None), on the same masks and κ values where feasible (the caller's
+    guarantee; its feasibility may have changed since: the job resumes at its first changed row,
+    ``first_change``, or is solved from its start where the forward state does not fit it);
+    ``keep[i]``: return job i's ``Forward`` (default none). -> per job ``(solution, forward or
+    None, rows solved)`` (the rows of the programme the job took: L from its start, fewer
+    resumed, 0 where nothing changed). A job whose κ holds +inf is neither resumed nor kept
+    (the programmes' two forms differ there). The solutions are those of ``solve_many``, bit
+    for bit."""
+    empty: tuple[Solution, Forward | None, int] = ((-np.inf, None, None), None, 0)
+    out = [empty] * len(jobs)
     if not jobs:
         return out
+    wants = [False] * len(jobs) if keep is None else keep
     lengths = np.array([k.shape[0] for k, _ in jobs])
+    # the row each job resumes after (−1: nothing changed, its kept result is its result)
+    start = np.zeros(len(jobs), dtype=np.int64)
+    usable: list[Forward | None] = [None] * len(jobs)
+    exact = [not np.isposinf(k).any() for k, _ in jobs]
+    for i, (k, _) in enumerate(jobs):
+        fw = None if resume is None else resume[i]
+        if fw is None or not exact[i] or not _resumable(fw, k, D, penalty, objective, floor):
+            continue
+        r = first_change(fw, k)
+        if r >= k.shape[0]:
+            # nothing it was solved on changed: its result as it was
+            was = None if fw.reach is None else np.unpackbits(fw.reach, axis=1, count=k.shape[1]).astype(bool)
+            sol: Solution = (fw.value, None if fw.path is None else fw.path.copy(), was)
+            out[i] = (sol, fw if wants[i] else None, 0)
+            start[i] = -1
+            continue
+        if r >= 1:
+            start[i] = _start_row(r)
+            usable[i] = fw
+    todo = np.flatnonzero(start >= 0)
     bucket = np.floor(np.log2(np.maximum(lengths, 1))).astype(int)
-    for bk in np.unique(bucket).tolist():
-        members = np.flatnonzero(bucket == bk).tolist()
+    for bk in np.unique(bucket[todo]).tolist():
+        sel = todo[bucket[todo] == bk]
+        members = sel[np.argsort(start[sel], kind="stable")].tolist()  # ascending resume rows
         Lmax = int(lengths[members].max())
         M = jobs[members[0]][0].shape[1]
         stay = jobs[members[0]][1].dtype.type(1 << D)
         pad_k = np.float32(np.inf) if objective == "maxmin" else np.float32(0.0)
-        K = np.full((len(members), Lmax, M), pad_k, dtype=np.float32)
-        Mk = np.full((len(members), Lmax, M), stay, dtype=jobs[members[0]][1].dtype)
+        B = len(members)
+        K = np.full((B, Lmax, M), pad_k, dtype=np.float32)
+        Mk = np.full((B, Lmax, M), stay, dtype=jobs[members[0]][1].dtype)
         for row, i in enumerate(members):
             k, m = jobs[i]
             K[row, : k.shape[0]] = k
             Mk[row, : k.shape[0]] = m
+        st = start[members]
+        saving = any(wants[i] and exact[i] for i in members) or bool(st.any())
+        saved = np.zeros((B, max(0, -(-Lmax // CHECKPOINT) - 1), M), dtype=np.float32) if saving else None
+        for row, i in enumerate(members):
+            fw = usable[i]
+            if fw is not None and saved is not None:
+                n = int(st[row]) // CHECKPOINT
+                saved[row, :n] = fw.saved[:n]
         if objective == "maxmin":
-            vals = bottleneck(K, Mk, D)
-            for row, i in enumerate(members):
-                out[i] = (float(vals[row]), None, None)
-        else:
-            reach = np.zeros(K.shape, dtype=bool)
-            vals, paths = viterbi_sum(K, Mk, D, penalty, floor=floor, reach=reach)
+            vals = bottleneck(K, Mk, D, start=st, saved=saved)
             for row, i in enumerate(members):
                 L = int(lengths[i])
-                out[i] = (float(vals[row]), paths[row, :L].copy(), reach[row, :L].copy())
+                fw = None
+                if wants[i] and exact[i] and saved is not None:
+                    fw = Forward(
+                        feasible=_feasible_bits(jobs[i][0], floor),
+                        saved=saved[row, : max(0, -(-L // CHECKPOINT) - 1)].copy(),
+                        back=None, value=float(vals[row]), path=None, reach=None,
+                        D=D, penalty=penalty, objective=objective, floor=floor,
+                    )
+                out[i] = ((float(vals[row]), None, None), fw, L - int(st[row]))
+            continue
+        reach = np.zeros(K.shape, dtype=bool)
+        back = np.zeros((B, Lmax, M), dtype=np.int8)
+        for row, i in enumerate(members):
+            fw = usable[i]
+            if fw is not None:
+                s = int(st[row]) + 1
+                assert fw.back is not None and fw.reach is not None
+                back[row, :s] = fw.back[:s]
+                reach[row, :s] = np.unpackbits(fw.reach[:s], axis=1, count=M).astype(bool)
+        vals, paths = viterbi_sum(
+            K, Mk, D, penalty, floor=floor, reach=reach, start=st, back=back, saved=saved
+        )
+        for row, i in enumerate(members):
+            L = int(lengths[i])
+            sol = (float(vals[row]), paths[row, :L].copy(), reach[row, :L].copy())
+            fw = None
+            if wants[i] and exact[i] and saved is not None:
+                fw = Forward(
+                    feasible=_feasible_bits(jobs[i][0], floor),
+                    saved=saved[row, : max(0, -(-L // CHECKPOINT) - 1)].copy(),
+                    back=back[row, :L].copy(), value=sol[0], path=sol[1].copy(),
+                    reach=np.packbits(sol[2], axis=1),
+                    D=D, penalty=penalty, objective=objective, floor=floor,
+                )
+            out[i] = (sol, fw, L - int(st[row]))
     return out
 
 
