@@ -194,3 +194,25 @@ def test_batched_segments_give_the_same_values_and_paths_as_one_by_one():
     res = dp.solve_many(jobs, 2, 0.0, "maxmin")
     for (k, m), (v, _, _) in zip(jobs, res, strict=True):
         assert v == dp.bottleneck(k[None], m[None], 2)[0]
+
+
+@pytest.mark.parametrize("D", [1, 5, 7])
+def test_the_mask_table_gives_the_numbers_of_the_bit_by_bit_unpacking(D, monkeypatch):
+    """The additive masks are read from a table of every mask value (``dp.TABLE_BITS``); the
+    programmes' values, paths and reach are those of unpacking them bit by bit, bits beyond the
+    band ignored as there."""
+    dtype = dp.mask_dtype(D)
+    beyond = dtype(1 << (2 * D + 1)) if 2 * D + 1 < 16 else dtype(0)
+    jobs = []
+    for i, L in enumerate((30, 50)):
+        k, m = random_instance(D * 10 + i, L, 40, D, p_infeasible=0.1, p_blocked=0.1)
+        jobs.append((k, m.astype(dtype) | beyond))
+    table = [dp.solve_many(jobs, D, 1e-3, obj) for obj in ("sum", "maxmin")]
+    monkeypatch.setattr(dp, "TABLE_BITS", 0)
+    plain = [dp.solve_many(jobs, D, 1e-3, obj) for obj in ("sum", "maxmin")]
+    for t_res, p_res in zip(table, plain, strict=True):
+        for (v, p, r), (v1, p1, r1) in zip(t_res, p_res, strict=True):
+            assert v == v1 or (np.isneginf(v) and np.isneginf(v1))
+            if p is not None:
+                np.testing.assert_array_equal(p, p1)
+                np.testing.assert_array_equal(r, r1)

@@ -151,10 +151,39 @@ def _planes(V: F32, D: int, ext: F32) -> F32:
     )
 
 
-def _offset_first(add: F32) -> F32:
-    """``(B, c, M, K)`` -> contiguous ``(c, K, B, M)``: per point, the offsets as the leading axis,
-    so that the max over them is a fast elementwise reduction."""
-    return np.ascontiguousarray(add.transpose(1, 3, 0, 2))
+#: the widest band (2D + 1 offsets) whose additive masks are read from a table of every mask value
+#: (2^K entries of K float32: 4 MiB at 16) instead of unpacked bit by bit (4× faster on the 20k
+#: bench: 11 offsets)
+TABLE_BITS = 16
+_TABLES: dict[tuple[int, bytes], F32] = {}
+
+
+def _table(K: int, pen: F32) -> F32:
+    """``(K, 2^K)`` float32: ``[k, bits] = −pen[k]`` where bit k of ``bits`` is set, −inf else."""
+    key = (K, pen.tobytes())
+    table = _TABLES.get(key)
+    if table is None:
+        if len(_TABLES) >= 8:
+            _TABLES.clear()
+        bits = ((np.arange(1 << K)[None, :] >> np.arange(K)[:, None]) & 1).astype(bool)
+        table = np.where(bits, -pen[:, None], NEG).astype(np.float32)
+        _TABLES[key] = table
+    return table
+
+
+def _offset_planes(masks: MASK, K: int, pen: F32) -> F32:
+    """``masks (B, c, M)`` -> ``(K, c, B, M)`` float32, the additive masks (``_additive``) with the
+    offsets first, so that the max over them is a fast elementwise reduction."""
+    B, c, M = masks.shape
+    if K > TABLE_BITS:
+        return np.ascontiguousarray(_additive(masks, K, pen).transpose(3, 1, 0, 2))
+    table = _table(K, pen)
+    idx = masks.transpose(1, 0, 2).astype(np.intp)  # (c, B, M)
+    idx &= (1 << K) - 1
+    out = np.empty((K, c, B, M), dtype=np.float32)
+    for k in range(K):
+        np.take(table[k], idx, out=out[k])
+    return out
 
 
 CHUNK_ELEMENTS = 1 << 21  # float32 elements of the unpacked masks held at once (8 MB)
@@ -311,13 +340,15 @@ def viterbi_sum(
         c1 = min(L, c0 + chunk)
         # the rows of the batch that are solved somewhere in this chunk: those resumed before c1 − 1
         live = int(np.searchsorted(starts, c1 - 1, side="left"))
-        add = _additive(masks[:live, c0:c1], K, pen)  # (live, c, M, K)
-        addT = _offset_first(add) if fast else add  # fast: (c, K, live, M)
+        if fast:
+            addT = _offset_planes(masks[:live, c0:c1], K, pen)  # (K, c, live, M)
+        else:
+            add = _additive(masks[:live, c0:c1], K, pen)  # (live, c, M, K)
         for j in range(c0, c1):
             n = int(np.searchsorted(starts, j, side="left"))  # the rows solved at row j
             Vn = V[:n]
             if fast:
-                cand = _planes(Vn, D, ext[:n]) + addT[j - c0][:, :n]  # (K, n, M)
+                cand = _planes(Vn, D, ext[:n]) + addT[:, j - c0, :n]  # (K, n, M)
                 best = np.maximum.reduce(cand, axis=0)  # (n, M)
                 back[:n, j] = np.argmax(cand == best, axis=0)
             else:
@@ -370,15 +401,17 @@ def bottleneck(
     for c0 in range(first, L, chunk):
         c1 = min(L, c0 + chunk)
         live = int(np.searchsorted(starts, c1 - 1, side="left"))
-        add = _additive(masks[:live, c0:c1], K, zero)  # (live, c, M, K)
-        addT = _offset_first(add) if D < M else add  # (c, K, live, M)
+        if D < M:
+            addT = _offset_planes(masks[:live, c0:c1], K, zero)  # (K, c, live, M)
+        else:
+            add = _additive(masks[:live, c0:c1], K, zero)  # (live, c, M, K)
         for j in range(c0, c1):
             n = int(np.searchsorted(starts, j, side="left"))
             if D >= M:  # windows wider than the grid: the plain gather
                 W[:n] = np.minimum(kap[:n, j], (W[:n][:, idx] + add[:n, j - c0]).max(axis=-1))
             else:
                 # max over the offsets as an elementwise reduction (NaN propagates as in .max)
-                best = np.maximum.reduce(_planes(W[:n], D, ext[:n]) + addT[j - c0][:, :n], axis=0)
+                best = np.maximum.reduce(_planes(W[:n], D, ext[:n]) + addT[:, j - c0, :n], axis=0)
                 W[:n] = np.minimum(kap[:n, j], best)
             if saved is not None and j % CHECKPOINT == 0:
                 saved[:n, j // CHECKPOINT - 1] = W[:n]
