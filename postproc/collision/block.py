@@ -78,6 +78,7 @@ def _coherent(
     exact_below: float,
     decide: bool = False,
     near_below: float | None = None,
+    fill: bool = False,
 ) -> tuple[Array, NDArray[np.int16], NDArray[np.int16]]:
     """A group of capsules over rows of the γ grid: ``q (G, M, 6)`` the joint values that place
     them, ``need (G, M)`` which to answer. The capsules are placed everywhere (cheap); every
@@ -86,7 +87,9 @@ def _coherent(
     move no farther than its ends). Those that this leaves undecided (neither clear by
     ``exact_below`` nor certainly in contact) are evaluated halfway, the rest bounded again at half
     the stride, and so on down to single steps; a candidate is evaluated only for the capsules its
-    bounds do not already clear. -> per (g, m): clearance, part, obstacle."""
+    bounds do not already clear. ``fill`` (deciding): a candidate whose two neighbours at the
+    current stride are both answered in contact is answered in contact too, not refined (its bounds
+    the smaller of theirs; ``check_block``). -> per (g, m): clearance, part, obstacle."""
     G, M = need.shape
     K = len(caps)
     # an upper bound at or below the threshold decides too (``decide``, or 0 deciding collision)
@@ -107,6 +110,7 @@ def _coherent(
     ob = np.full((n, K), -1, np.int16)
     oh = np.full((n, K), -1, np.int16)
     done = np.zeros(n, dtype=bool)  # evaluated: a source of bounds for its neighbours
+    touch = np.zeros(n, dtype=bool)  # answered in contact, evaluated or by a bound (``fill``)
 
     def evaluate(idx: NDArray[np.intp]) -> None:
         if idx.size == 0:
@@ -118,6 +122,7 @@ def _coherent(
         ob[idx] = np.where(mask, e_ob, ob[idx])
         oh[idx] = np.where(mask, e_oh, oh[idx])
         done[idx] = True
+        touch[idx] = ~(lo[idx].min(axis=1) >= exact_below)
 
     def bound_from(p: NDArray[np.intp], nb: NDArray[np.int64]) -> None:
         """Bounds of the candidates ``p`` from the evaluated ones ``nb`` (−1: none), moved by how far
@@ -138,8 +143,27 @@ def _coherent(
         oh[r_] = np.where(lower_hi, oh[n_], oh[r_])
 
     def settle(p: NDArray[np.intp]) -> None:
-        decided = (lo[p].min(axis=1) >= exact_below) | ((hi[p].min(axis=1) <= contact) & decisive)
+        free = lo[p].min(axis=1) >= exact_below
+        decided = free | ((hi[p].min(axis=1) <= contact) & decisive)
         pending[p[decided]] = False
+        touch[p[decided & ~free]] = True
+
+    def fill_between(p: NDArray[np.intp], a: NDArray[np.int64], b: NDArray[np.int64]) -> NDArray[np.bool_]:
+        """Answer the candidates ``p`` whose neighbours ``a`` and ``b`` (−1: none) are both answered
+        in contact: in contact, with the smaller bounds of the two (and the lower one's obstacle), not
+        refined; -> which of ``p`` were."""
+        both = (a >= 0) & (b >= 0)
+        both[both] = touch[a[both]] & touch[b[both]]
+        if not both.any():
+            return both
+        r_, a_, b_ = p[both], a[both], b[both]
+        first = lo[a_] <= lo[b_]
+        lo[r_] = np.where(first, lo[a_], lo[b_])
+        ob[r_] = np.where(first, ob[a_], ob[b_])
+        hi[r_] = np.inf  # not proven: named by the lower bound's capsule
+        pending[r_] = False
+        touch[r_] = True
+        return both
 
     # every STRIDE-th γ of every ROW_STRIDE-th row (the rows of a block are consecutive CL points,
     # whose poses at one γ lie close together) first; the rows between take those rows' bounds at
@@ -160,8 +184,12 @@ def _coherent(
     while stride > 1 and pending.any():
         p = np.flatnonzero(pending)
         j0 = (mi[p] // stride) * stride
-        for j in (j0, (j0 + stride) % M):
-            bound_from(p, where[gi[p], j])
+        ends = (where[gi[p], j0], where[gi[p], (j0 + stride) % M])
+        if fill and decide:
+            keep = ~fill_between(p, *ends)
+            p, ends = p[keep], (ends[0][keep], ends[1][keep])
+        for nb_ in ends:
+            bound_from(p, nb_)
         settle(p)
         stride //= 2
         evaluate(np.flatnonzero(pending & (mi % stride == 0)))  # halfway between: stride / 2
@@ -183,6 +211,7 @@ def check_block(
     exact_below: float = 0.0,
     decide: bool = False,
     near_below: float | None = None,
+    fill: bool = False,
 ) -> Clearance:
     """The optimiser's block: ``q (8, 6, P, M)`` controller values of the 8 IK branches at P points ×
     M γ (a periodic grid over [−π, π); branch order ``kinematics.BRANCH_LABELS``: branches 2a and
@@ -221,7 +250,7 @@ def check_block(
     pm_any: NDArray[np.bool_] = np.asarray(chk.any(axis=0))  # (P, M)
     first = np.argmax(chk, axis=0)  # (P, M) a branch that is checked there
     q_pm = np.take_along_axis(qq, first[None, :, :, None], axis=0)[0]  # (P, M, 6)
-    c, p_, o = _coherent(model, groups["flange"], q_pm, pm_any, exact_below, decide, near_below)
+    c, p_, o = _coherent(model, groups["flange"], q_pm, pm_any, exact_below, decide, near_below, fill)
     flange = (c[pi, mi], p_[pi, mi], o[pi, mi])
     # the tool axis is the same for every γ of a point
     axis: tuple[Array, NDArray[np.int16], NDArray[np.int16]] | None = None
@@ -243,7 +272,7 @@ def check_block(
     arm_need = rest.reshape(nb // 2, 2, P, M).any(axis=1)  # (4, P, M)
     c, p_, o = _coherent(
         model, groups["arm"], q_arm.reshape(-1, M, 6), arm_need.reshape(-1, M), exact_below, decide,
-        near_below,
+        near_below, fill,
     )
     rows = (bi // 2) * P + pi
     items.append((c[rows, mi], p_[rows, mi], o[rows, mi]))
@@ -253,7 +282,7 @@ def check_block(
     if len(groups["branch"]):
         qb = qq.reshape(-1, M, 6)
         c, p_, o = _coherent(
-            model, groups["branch"], qb, rest.reshape(-1, M), exact_below, decide, near_below
+            model, groups["branch"], qb, rest.reshape(-1, M), exact_below, decide, near_below, fill
         )
         rows = bi * P + pi
         items.append((c[rows, mi], p_[rows, mi], o[rows, mi]))

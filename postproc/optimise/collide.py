@@ -102,6 +102,8 @@ NEAR = 2 * ROOM
 #: poses nearer than it up to ``EXACT_BELOW`` (the plan keeps ``ROOM``: the objects it works near
 #: come closer than this somewhere, the same figure at a fraction of the cost)
 SCREEN = 0.01
+FILL = True
+WALK = 8
 
 
 @dataclass(frozen=True)
@@ -477,6 +479,9 @@ def mark(
     pts, gam, br = found.point[pose], found.gamma[pose], found.branch[pose]
     if pts.size == 0:
         return checked, colliding, pairs
+    if depth == 0:  # (not from the predicted choices: their points' own choices are marked)
+        w_pts, w_gam, w_br = _walk(problem, store, model, pts, gam, br)
+        pts, gam, br = np.r_[pts, w_pts], np.r_[gam, w_gam], np.r_[br, w_br]
     # the choice itself is marked whatever the block query's bounds (both are lower bounds,
     # computed at other samples) say about it: the plan's check found it colliding. The marks are
     # written once at the end (one ``forbid`` per point): the queries below look only at γ values
@@ -535,6 +540,43 @@ def mark(
     return checked, colliding, pairs
 
 
+def _poses(problem: Problem, pts: I64, g: I64, br: I64) -> F64:
+    """``(P, 6)`` the axis values at CL points ``pts (P,)``, γ grid indices ``g (P,)``, branches ``br (P,)``."""
+    coeffs = kernel.linear_pose_coeffs(problem.R0[pts], problem.p[pts], problem.tcp_T_flange)  # (P, 12, 3)
+    cs = problem.cos_sin[:, g[:, None]]  # (3, P, 1)
+    q8, _ = kernel.ik_block(problem.kp, np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, cs)))
+    return np.asarray(q8[br, :, np.arange(pts.size), 0])
+
+
+def _walk(
+    problem: Problem, store: CandidateStore, model: CollisionModel, pts: I64, gam: I64, br: I64
+) -> tuple[I64, I64, I64]:
+    """From the colliding choices ``(pts, gam, br) (P,)``, the same γ and branch at the CL points
+    after and before them (other than ``pts``), one point further while it collides (checked as ``find`` checks the
+    plan's poses), up to ``WALK`` points each way -> those that collide ``(points, γ indices,
+    branches)``. The next programme would otherwise move along the path at that γ into them, one
+    round each (on the 20k bench four rounds of one point each)."""
+    N = len(problem.toolpath)
+    out: list[tuple[I64, I64, I64]] = []
+    step = np.repeat(np.array([1, -1], dtype=np.int64), pts.size)  # both ways in one batch
+    j, g, b = np.r_[pts, pts] + step, np.r_[gam, gam], np.r_[br, br]
+    for _ in range(WALK):
+        ok = np.flatnonzero((j >= 0) & (j < N))
+        ok = ok[~np.isin(j[ok], pts)]  # not into a point whose own choice is marked
+        ok = ok[store.reasons_at(j[ok])[b[ok], np.arange(ok.size), g[ok]] == Reason.FEASIBLE]
+        if ok.size == 0:
+            break
+        j, g, b, step = j[ok], g[ok], b[ok], step[ok]
+        hit = np.flatnonzero(_pose_clearance(model, _poses(problem, j, g, b)) <= ROOM)
+        j, g, b, step = j[hit], g[hit], b[hit], step[hit]
+        out.append((j, g, b))
+        j = j + step
+    if not out:
+        empty = np.zeros(0, dtype=np.int64)
+        return empty, empty, empty
+    return tuple(np.concatenate(x).astype(np.int64) for x in zip(*out, strict=True))  # type: ignore[return-value]
+
+
 def _next_choices(problem: Problem, store: CandidateStore, model: CollisionModel, pts: I64, br: I64) -> Found:
     """At the CL points ``pts (P,)`` whose choice on branch ``br (P,)`` was found colliding and
     marked, the stiffest γ left on that branch (where the next programme most often goes: the
@@ -547,11 +589,7 @@ def _next_choices(problem: Problem, store: CandidateStore, model: CollisionModel
     if pts.size == 0:
         return Found(empty, empty, empty, np.zeros(0, dtype=bool), empty, np.zeros((0, 6)))
     g = np.nanargmax(kap, axis=1).astype(np.int64)
-    coeffs = kernel.linear_pose_coeffs(problem.R0[pts], problem.p[pts], problem.tcp_T_flange)  # (P, 12, 3)
-    cs = problem.cos_sin[:, g[:, None]]  # (3, P, 1)
-    q8, _ = kernel.ik_block(problem.kp, np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, cs)))
-    q = np.asarray(q8[br, :, np.arange(pts.size), 0])  # (P, 6)
-    hit = _pose_clearance(model, q) <= ROOM
+    hit = _pose_clearance(model, _poses(problem, pts, g, br)) <= ROOM
     k = int(hit.sum())
     return Found(pts[hit], g[hit], br[hit], np.zeros(k, dtype=bool), np.full(k, -1, dtype=np.int64),
                  np.full((k, 6), np.nan))
@@ -595,7 +633,7 @@ def _check_rows(
         check = (reason == Reason.FEASIBLE) & branches[:, lo:hi, None]
         if skip is not None:
             check[skip[0][lo:hi], np.arange(hi - lo), skip[1][lo:hi]] = False
-        res = check_block(model, q, check, exact_below=ROOM, decide=True, near_below=NEAR)
+        res = check_block(model, q, check, exact_below=ROOM, decide=True, near_below=NEAR, fill=FILL)
         col = (res.clearance <= ROOM) & check
         return int(check.sum()), hi, col, res.part[col], res.obstacle[col]
 
