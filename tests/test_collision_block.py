@@ -107,3 +107,44 @@ def test_deciding_with_a_near_band_marks_only_what_is_unproven_clear_or_proven_w
     err = 2 * f.delta + 0.87 * f.h  # how far below the truth a resolved lower bound may be
     assert not np.any(hit_band & (resolved > room + err)), "nothing clear beyond it is answered within"
     assert hit_band.sum() >= 0.99 * hit_plain.sum()
+
+
+@pytest.mark.filterwarnings("ignore:.*not verified:postproc.errors.PostprocWarning")
+def test_filling_between_contacts_marks_all_the_query_marks_and_the_rest_only_between_contacts(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``check_block(..., fill=True)`` (the search's marking) answers a γ between two contacts a
+    stride apart as a contact without refining it: it answers within the room everything the query
+    without it answers so, each further answer lies between two answered contacts of its point less
+    than ``STRIDE`` γ steps away on either side, and it evaluates fewer capsules."""
+    from postproc.collision import block
+
+    cell = _cell("kr500_r2800_2", tmp_path)
+    model = prepare(cell, coarse_band=0.6)
+    q, check = _block(cell, 10, 360, seed=4)  # the search's 1° grid
+    room, near = 0.004, 0.008
+    evaluated: list[int] = []
+    pair_bounds = block._pair_bounds
+
+    def counted(*args: object, **kw: object) -> object:
+        mask = args[5] if len(args) > 5 else kw.get("mask")
+        evaluated[-1] += int(np.sum(mask))  # type: ignore[call-overload]
+        return pair_bounds(*args, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(block, "_pair_bounds", counted)
+    hits = []
+    for fill in (False, True):
+        evaluated.append(0)
+        res = check_block(model, q, check, exact_below=room, decide=True, near_below=near, fill=fill)
+        hits.append((res.clearance <= room) & check)
+    exact, filled = hits
+    assert 0.05 < exact[check].mean() < 0.95, "a real mix"
+    assert not np.any(exact & ~filled), "every candidate the query answers within the room is"
+    extra = np.argwhere(filled & ~exact)
+    assert extra.shape[0] > 0
+    near_point = exact.any(axis=0)  # (P, M): a contact at some branch of (point, γ)
+    M, S = check.shape[2], block.STRIDE
+    for _, p, m in extra.tolist():
+        assert any(near_point[p, (m - d) % M] for d in range(1, S)), (p, m)
+        assert any(near_point[p, (m + d) % M] for d in range(1, S)), (p, m)
+    assert evaluated[1] < evaluated[0]

@@ -253,3 +253,41 @@ def test_the_whole_store_reads_and_marks_as_point_by_point():
         ref.forbid(j, r)
     np.testing.assert_array_equal(st.reason, ref.reason)
     assert (st.reason == Reason.COLLISION).any() and (st.reason != before).any()
+
+
+def test_the_walk_along_the_path_returns_the_next_points_at_that_gamma_while_they_collide(free):
+    # from a colliding choice, ``mark`` checks the same γ and branch at the CL points after and
+    # before it, as ``find`` checks a plan's pose (a box: exact clearances), one point further while
+    # it collides, and marks those too: what the next rounds would otherwise find one at a time
+    from postproc.optimise import collide, evaluate
+    from postproc.optimise.problem import Timings, build_problem
+
+    cell0, plan0 = free
+    mid = len(plan0) // 2
+    cell = _with(make_cell(), _bracket_box(cell0, plan0.q[mid]))
+    problem = build_problem(long_path(), cell)
+    store = evaluate.evaluate(problem, Timings())
+    model = cache.model_for(cell, problem.toolpath)
+    assert model is not None
+    b = int(K.branch_index(cell.robot, plan0.q[mid : mid + 1])[0])
+    grid = np.asarray(problem.grid)
+    g = int(np.argmin(np.abs(np.angle(np.exp(1j * (grid - plan0.gamma[mid]))))))
+
+    def collides(j: int) -> bool:
+        if not store.feasible(b, j, j + 1)[0][g]:
+            return False
+        qj = problem.ik(j, j + 1)[0][b, :, 0, g]
+        return bool(check_joints(model, qj[None], exact_below=0.05).clearance[0] <= collide.ROOM + 1e-6)
+
+    assert collides(mid)
+    want = []
+    for step in (1, -1):
+        j = mid + step
+        while abs(j - mid) <= collide.WALK and 0 <= j < len(plan0) and collides(j):
+            want.append(j)
+            j += step
+    assert want, "the box reaches the next points at that γ"
+    one = np.array([mid], dtype=np.int64)
+    pts, gam, br = collide._walk(problem, store, model, one, np.array([g]), np.array([b]))
+    assert sorted(pts.tolist()) == sorted(want)
+    assert set(gam.tolist()) == {g} and set(br.tolist()) == {b}

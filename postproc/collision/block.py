@@ -58,15 +58,14 @@ def _pair_bounds(
 
 
 def _sq_dist(X: Array, i: NDArray[np.intp], j: NDArray[np.intp]) -> Array:
-    """``X (n, K, 3)`` -> ``(len(i), K)`` squared distances ``|X[i] − X[j]|²``, coordinate by
-    coordinate (an einsum over the last axis of 3 runs 3 elements at a time), the squares summed in
-    einsum's order: the same values bit for bit."""
-    total: Array | None = None
-    for k in (0, 2, 1):
-        d = X[i, :, k] - X[j, :, k]
-        d *= d
-        total = d if total is None else total + d
-    assert total is not None
+    """``X (n, K, 3)`` -> ``(len(i), K)`` squared distances ``|X[i] − X[j]|²``, the squares summed
+    in einsum's order (x + z) + y: the same values bit for bit. (``take`` along the first axis
+    copies whole rows: five times faster than indexing each coordinate.)"""
+    D = X.take(i, axis=0)
+    D -= X.take(j, axis=0)
+    D *= D
+    total = D[..., 0] + D[..., 2]
+    total += D[..., 1]
     return total
 
 
@@ -82,14 +81,15 @@ def _coherent(
 ) -> tuple[Array, NDArray[np.int16], NDArray[np.int16]]:
     """A group of capsules over rows of the γ grid: ``q (G, M, 6)`` the joint values that place
     them, ``need (G, M)`` which to answer. The capsules are placed everywhere (cheap); every
-    ``STRIDE``-th γ is evaluated; the others take the bounds of their two evaluated neighbours at
-    that stride, worsened by how far each capsule's ends moved from there (a rigid capsule's points
-    move no farther than its ends). Those that this leaves undecided (neither clear by
-    ``exact_below`` nor certainly in contact) are evaluated halfway, the rest bounded again at half
-    the stride, and so on down to single steps; a candidate is evaluated only for the capsules its
-    bounds do not already clear. ``fill`` (deciding): a candidate whose two neighbours at the
-    current stride are both answered in contact is answered in contact too, not refined (its bounds
-    the smaller of theirs; ``check_block``). -> per (g, m): clearance, part, obstacle."""
+    ``STRIDE``-th γ is evaluated; the others take the bounds of their two neighbours at that stride
+    (evaluated, or bounded in turn from others: any bound of a pose is one), worsened by how far
+    each capsule's ends moved from there (a rigid capsule's points move no farther than its ends).
+    Those that this leaves undecided (neither clear by ``exact_below`` nor certainly in contact) are
+    evaluated halfway, the rest bounded again at half the stride, and so on down to single steps; a
+    candidate is evaluated only for the capsules its bounds do not already clear. ``fill``
+    (deciding): a candidate whose two neighbours at the current stride are both answered in contact
+    is answered in contact too, neither bounded nor refined (its clearance the smaller of theirs,
+    not a bound; ``check_block``). -> per (g, m): clearance, part, obstacle."""
     G, M = need.shape
     K = len(caps)
     # an upper bound at or below the threshold decides too (``decide``, or 0 deciding collision)
@@ -109,14 +109,17 @@ def _coherent(
     hi = np.full((n, K), np.inf)
     ob = np.full((n, K), -1, np.int16)
     oh = np.full((n, K), -1, np.int16)
-    done = np.zeros(n, dtype=bool)  # evaluated: a source of bounds for its neighbours
+    done = np.zeros(n, dtype=bool)  # evaluated
     touch = np.zeros(n, dtype=bool)  # answered in contact, evaluated or by a bound (``fill``)
+    valid = np.ones(n, dtype=bool)  # its bounds are bounds (not ``fill``'s)
 
     def evaluate(idx: NDArray[np.intp]) -> None:
         if idx.size == 0:
             return
         mask = lo[idx] < exact_below  # capsules already clear by their bounds are not evaluated
-        e_lo, e_hi, e_ob, e_oh = _pair_bounds(model, A[idx], B[idx], caps, exact_below, mask, decide)
+        e_lo, e_hi, e_ob, e_oh = _pair_bounds(
+            model, A.take(idx, axis=0), B.take(idx, axis=0), caps, exact_below, mask, decide
+        )
         lo[idx] = np.where(mask, e_lo, lo[idx])
         hi[idx] = np.where(mask, e_hi, hi[idx])
         ob[idx] = np.where(mask, e_ob, ob[idx])
@@ -125,22 +128,25 @@ def _coherent(
         touch[idx] = ~(lo[idx].min(axis=1) >= exact_below)
 
     def bound_from(p: NDArray[np.intp], nb: NDArray[np.int64]) -> None:
-        """Bounds of the candidates ``p`` from the evaluated ones ``nb`` (−1: none), moved by how far
-        each capsule's ends are apart between the two poses (valid for any two poses)."""
+        """Bounds of the candidates ``p`` from the bounds of ``nb`` (−1: none; evaluated, or bounded
+        in turn: any valid bound will do, not those ``fill`` gave), moved by how far each capsule's
+        ends are apart between the two poses (valid for any two poses)."""
         ok = np.flatnonzero(nb >= 0)
-        ok = ok[done[nb[ok]]]
+        ok = ok[valid[nb[ok]]]
         if ok.size == 0:
             return
         r_, n_ = p[ok], nb[ok]
         d = np.sqrt(np.maximum(_sq_dist(A, r_, n_), _sq_dist(B, r_, n_)))
-        cand = lo[n_] - d
-        better = cand > lo[r_]
-        lo[r_] = np.where(better, cand, lo[r_])
-        ob[r_] = np.where(better, ob[n_], ob[r_])
-        cand_hi = hi[n_] + d
-        lower_hi = cand_hi < hi[r_]
-        hi[r_] = np.where(lower_hi, cand_hi, hi[r_])
-        oh[r_] = np.where(lower_hi, oh[n_], oh[r_])
+        lo_r, lo_n = lo.take(r_, axis=0), lo.take(n_, axis=0)
+        cand = lo_n - d
+        better = cand > lo_r
+        lo[r_] = np.where(better, cand, lo_r)
+        ob[r_] = np.where(better, ob.take(n_, axis=0), ob.take(r_, axis=0))
+        hi_r = hi.take(r_, axis=0)
+        cand_hi = hi.take(n_, axis=0) + d
+        lower_hi = cand_hi < hi_r
+        hi[r_] = np.where(lower_hi, cand_hi, hi_r)
+        oh[r_] = np.where(lower_hi, oh.take(n_, axis=0), oh.take(r_, axis=0))
 
     def settle(p: NDArray[np.intp]) -> None:
         free = lo[p].min(axis=1) >= exact_below
@@ -163,6 +169,7 @@ def _coherent(
         hi[r_] = np.inf  # not proven: named by the lower bound's capsule
         pending[r_] = False
         touch[r_] = True
+        valid[r_] = False
         return both
 
     # every STRIDE-th γ of every ROW_STRIDE-th row (the rows of a block are consecutive CL points,
@@ -230,7 +237,14 @@ def check_block(
     or an evaluated neighbour's worsened by the move) is at or below this is answered without
     refining it further, with its lower bound as it stands; a candidate answered at or below
     ``exact_below`` is then either not proven clear of it or proven within ``near_below`` (the
-    default, ``exact_below``: proven within that)."""
+    default, ``exact_below``: proven within that).
+
+    ``fill`` (deciding): a candidate between two neighbours along γ at the current stride that are
+    both answered at or below ``exact_below`` is answered so too without refining it (the marking's
+    colliding intervals: their inner γ values cost nothing). That answers at or below it everything
+    that the query without ``fill`` answers so, and more: a clear gap narrower than the stride
+    between two contacts, or a candidate whose bounds from the two would have cleared it, is taken
+    for contact (its clearance then is its neighbours' smaller one, not a bound of its own)."""
     nb, _, P, M = q.shape
     chk = np.asarray(check, dtype=bool) & np.isfinite(q).all(axis=1)
     shape = (nb, P, M)

@@ -11,8 +11,11 @@ optimisation, and almost all of them are far from where the plan goes. So the ch
    sampled, followed through the IK on its branch, ``postproc.collision.sweep.check_paths``);
 3. around every colliding pose the γ values of its branch and its wrist twin are checked outwards
    on both sides (``WINDOW`` values at a time, further while the edge still collides), so the
-   whole colliding interval is marked at once; those candidates get ``Reason.COLLISION`` in the
-   store (the DP never picks them again, the γ map shows them, ``UnreachableError`` names them);
+   whole colliding interval is marked at once (the γ values between two contacts a stride apart
+   are marked without a check of their own, ``FILL``); those candidates get ``Reason.COLLISION``
+   in the store (the DP never picks them again, the γ map shows them, ``UnreachableError`` names
+   them); the same γ on the same branch at the CL points before and after is checked as a plan's
+   pose is, further along the path while it collides, and marked so too (``WALK``);
    a move that collides between two clear poses marks both its poses, in a wider band of γ each
    time the same move is found again; then the γ the next programme would most likely take at
    those points (the branch's stiffest γ left, ``PREDICT``) is checked as a plan's pose is, and
@@ -102,7 +105,15 @@ NEAR = 2 * ROOM
 #: poses nearer than it up to ``EXACT_BELOW`` (the plan keeps ``ROOM``: the objects it works near
 #: come closer than this somewhere, the same figure at a fraction of the cost)
 SCREEN = 0.01
+#: the marking's block queries answer a γ between two contacts a stride apart (``block.STRIDE``)
+#: as a contact without checking it (``check_block(fill=True)``): they mark everything the exact
+#: query marks and some clear γ in between (which only forbids an option: every plan is checked
+#: again); on the 20k bench's marking 44 % fewer capsule evaluations
 FILL = True
+#: from a colliding choice, the same γ and branch at up to this many CL points before and after it
+#: are checked as the plan's poses are (``_walk``) while they collide, and marked with their
+#: intervals: the next programme would otherwise move along the path at that γ into them, one
+#: round at a time (on the 20k bench four rounds of one point each)
 WALK = 8
 
 
@@ -451,8 +462,10 @@ def mark(
 ) -> tuple[int, int, Counter[tuple[str, str]]]:
     """Check around every colliding choice of ``found`` and mark what collides ``Reason.COLLISION``
     in ``store``: on the choice's branch and its wrist twin, γ outwards from the choice
-    (``WINDOW`` values a step, further on a side while its edge collides); ``full``: every γ and
-    branch of those points. A move that collides between clear poses marks the pose it arrives at.
+    (``WINDOW`` values a step, further on a side while its edge collides; ``FILL``); ``full``: every
+    γ and branch of those points. A move that collides between clear poses marks the pose it
+    arrives at. A colliding pose's γ at the points next to it along the path (``_walk``; not from
+    the predicted choices) is marked the same way where it collides.
     Then (``depth < PREDICT``) the next choices at those points (``_next_choices``) that collide are
     marked the same way.
     -> ``(candidates checked, candidates marked, marked per (robot part, object))``."""
@@ -541,7 +554,8 @@ def mark(
 
 
 def _poses(problem: Problem, pts: I64, g: I64, br: I64) -> F64:
-    """``(P, 6)`` the axis values at CL points ``pts (P,)``, γ grid indices ``g (P,)``, branches ``br (P,)``."""
+    """``(P, 6)`` the axis values at CL points ``pts (P,)``, γ grid indices ``g (P,)``, branches
+    ``br (P,)``."""
     coeffs = kernel.linear_pose_coeffs(problem.R0[pts], problem.p[pts], problem.tcp_T_flange)  # (P, 12, 3)
     cs = problem.cos_sin[:, g[:, None]]  # (3, P, 1)
     q8, _ = kernel.ik_block(problem.kp, np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, cs)))
@@ -552,10 +566,10 @@ def _walk(
     problem: Problem, store: CandidateStore, model: CollisionModel, pts: I64, gam: I64, br: I64
 ) -> tuple[I64, I64, I64]:
     """From the colliding choices ``(pts, gam, br) (P,)``, the same γ and branch at the CL points
-    after and before them (other than ``pts``), one point further while it collides (checked as ``find`` checks the
-    plan's poses), up to ``WALK`` points each way -> those that collide ``(points, γ indices,
-    branches)``. The next programme would otherwise move along the path at that γ into them, one
-    round each (on the 20k bench four rounds of one point each)."""
+    after and before them (other than ``pts``), one point further while it collides (checked as
+    ``find`` checks the plan's poses), up to ``WALK`` points each way -> those that collide
+    ``(points, γ indices, branches)``. The next programme would otherwise move along the path at
+    that γ into them, one round each."""
     N = len(problem.toolpath)
     out: list[tuple[I64, I64, I64]] = []
     step = np.repeat(np.array([1, -1], dtype=np.int64), pts.size)  # both ways in one batch
@@ -628,9 +642,11 @@ def _check_rows(
         cc = cols[lo:hi]
         coeffs = kernel.linear_pose_coeffs(problem.R0[p], problem.p[p], tcp_T_flange)  # (p, 12, 3)
         cs = problem.cos_sin[:, cc]  # (3, p, W)
-        q, _ = kernel.ik_block(problem.kp, np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, cs)))
+        E = np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, cs))  # (12, p, W)
+        asked = branches[:, lo:hi]
+        q = _arm_ik(problem, E, asked)
         reason = np.take_along_axis(st.reasons_at(p), cc[None], axis=2)  # (8, p, W)
-        check = (reason == Reason.FEASIBLE) & branches[:, lo:hi, None]
+        check = (reason == Reason.FEASIBLE) & asked[:, :, None]
         if skip is not None:
             check[skip[0][lo:hi], np.arange(hi - lo), skip[1][lo:hi]] = False
         res = check_block(model, q, check, exact_below=ROOM, decide=True, near_below=NEAR, fill=FILL)
@@ -649,11 +665,35 @@ def _check_rows(
         hit[:, lo:hi] = col
         if not col.any():
             continue
-        for (pp, oo), num in Counter(zip(part.tolist(), obst.tolist(), strict=True)).items():
-            pairs[(_name(names_p, pp), _name(names_o, oo))] += num
+        # one key per (robot part, object), counted in numpy (a Counter of 380 000 tuples: 0.04 s)
+        span = len(names_o) + 2
+        key, num = np.unique((part.astype(np.int64) + 1) * span + obst + 1, return_counts=True)
+        for kk, nn in zip(key.tolist(), num.tolist(), strict=True):
+            pairs[(_name(names_p, kk // span - 1), _name(names_o, kk % span - 1))] += nn
         b, i, w = np.nonzero(col)
         cells.append((pts[lo + i], b, cols[lo + i, w]))
     return hit, checked
+
+
+def _arm_ik(problem: Problem, E: F64, asked: NDArray[np.bool_]) -> F64:
+    """``q (8, 6, P, W)`` of the flange poses ``E (12, P, W)`` on the branches ``asked (8, P)``
+    (NaN elsewhere): where a row asks the branches of one arm solution only (the marking asks a
+    branch and its wrist twin), ``kernel.ik_block`` computes that arm's two alone for those rows,
+    the same values; the other rows get all 8."""
+    arms = asked.reshape(4, 2, -1).any(axis=1)  # (4, P)
+    one = arms.sum(axis=0) == 1
+    if not one.any():
+        return kernel.ik_block(problem.kp, E)[0]
+    q = np.full((8, 6) + E.shape[1:], np.nan)
+    arm = np.argmax(arms, axis=0)
+    for a in np.unique(arm[one]).tolist():
+        rows = np.flatnonzero(one & (arm == a))
+        qa, _ = kernel.ik_block(problem.kp, np.ascontiguousarray(E[:, rows]), arm=a)
+        q[2 * a : 2 * a + 2, :, rows] = qa[2 * a : 2 * a + 2]
+    rest = np.flatnonzero(~one)
+    if rest.size:
+        q[:, :, rest] = kernel.ik_block(problem.kp, np.ascontiguousarray(E[:, rest]))[0]
+    return q
 
 
 def _forbid_cells(store: CandidateStore, M: int, point: I64, branch: I64, gamma: I64) -> None:
