@@ -291,3 +291,44 @@ def test_the_walk_along_the_path_returns_the_next_points_at_that_gamma_while_the
     pts, gam, br = collide._walk(problem, store, model, one, np.array([g]), np.array([b]))
     assert sorted(pts.tolist()) == sorted(want)
     assert set(gam.tolist()) == {g} and set(br.tolist()) == {b}
+
+
+def test_the_edges_of_a_marked_interval_are_checked_as_the_plan_is_and_returned_while_they_collide(free):
+    # the block query and the pose check bound the clearance at other samples: where the query
+    # proved the edge of a colliding interval clear and the pose check cannot, the next round would
+    # find it there; ``_edges`` checks the first feasible γ beyond each side of the marked run, and
+    # further out while it collides (here the run is marked by hand: γ ± 3 around the choice)
+    from postproc.optimise import collide, evaluate
+    from postproc.optimise.problem import Timings, build_problem
+
+    cell0, plan0 = free
+    mid = len(plan0) // 2
+    cell = _with(make_cell(), _bracket_box(cell0, plan0.q[mid]))
+    problem = build_problem(long_path(), cell)
+    store = evaluate.evaluate(problem, Timings())
+    model = cache.model_for(cell, problem.toolpath)
+    assert model is not None
+    M = problem.M
+    b = int(K.branch_index(cell.robot, plan0.q[mid : mid + 1])[0])
+    grid = np.asarray(problem.grid)
+    g = int(np.argmin(np.abs(np.angle(np.exp(1j * (grid - plan0.gamma[mid]))))))
+    collide._forbid_cells(store, M, np.full(7, mid), np.full(7, b), g + np.arange(-3, 4))
+
+    def collides(gg: int) -> bool:
+        qj = problem.ik(mid, mid + 1)[0][b, :, 0, gg % M]
+        return bool(check_joints(model, qj[None], exact_below=0.05).clearance[0] <= collide.ROOM + 1e-6)
+
+    want = []
+    for side in (1, -1):
+        gg = g + side * 4
+        while not store.feasible(b, mid, mid + 1)[0][gg % M]:
+            gg += side
+        for _ in range(collide.EDGE):
+            if not (store.feasible(b, mid, mid + 1)[0][gg % M] and collides(gg)):
+                break
+            want.append(gg % M)
+            gg += side
+    assert want, "the box reaches beyond γ ± 3"
+    pts, gam, br = collide._edges(problem, store, model, np.array([mid]), np.array([g]), np.array([b]))
+    assert set(pts.tolist()) == {mid} and set(br.tolist()) == {b}
+    assert sorted(gam.tolist()) == sorted(want)

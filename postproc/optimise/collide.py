@@ -115,6 +115,11 @@ FILL = True
 #: intervals: the next programme would otherwise move along the path at that γ into them, one
 #: round at a time (on the 20k bench four rounds of one point each)
 WALK = 8
+#: in the rounds after the first (a few hundred points, not thousands: each check resolves a
+#: pose near an object), the first γ left on either side of a marked interval is checked as the
+#: plan's poses are (``_edges``), and up to this many further out while they collide: the block
+#: query may prove clear what the pose check cannot, and the next round would find it there
+EDGE = 4
 
 
 @dataclass(frozen=True)
@@ -200,7 +205,7 @@ def avoid(problem: Problem, store: CandidateStore, timings: Timings) -> tuple[Av
             n_moves += int(found.move.sum())
             full = rnd + 1 >= FULL_AFTER
             rnd += 1
-            c, k, p = mark(problem, store, model, found, full, seen)
+            c, k, p = mark(problem, store, model, found, full, seen, edges=rnd > 1)
             checked += c
             colliding += k
             pairs.update(p)
@@ -254,7 +259,7 @@ def recheck(
     t0 = time.perf_counter()
     found = find(model, problem, rows, path)
     if len(found):
-        mark(problem, store, model, found, seen={int(j): 1 for j in found.point[found.move]})
+        mark(problem, store, model, found, seen={int(j): 1 for j in found.point[found.move]}, edges=True)
         _drop_stale(solved, found.point)
     timings.tick("collide", t0)
     return bool(len(found))
@@ -459,13 +464,15 @@ def mark(
     full: bool = False,
     seen: dict[int, int] | None = None,
     depth: int = 0,
+    edges: bool = False,
 ) -> tuple[int, int, Counter[tuple[str, str]]]:
     """Check around every colliding choice of ``found`` and mark what collides ``Reason.COLLISION``
     in ``store``: on the choice's branch and its wrist twin, γ outwards from the choice
     (``WINDOW`` values a step, further on a side while its edge collides; ``FILL``); ``full``: every
     γ and branch of those points. A move that collides between clear poses marks the pose it
     arrives at. A colliding pose's γ at the points next to it along the path (``_walk``; not from
-    the predicted choices) is marked the same way where it collides.
+    the predicted choices) is marked the same way where it collides; ``edges``: so are the γ
+    values just outside each marked interval where they collide (``_edges``; the later rounds).
     Then (``depth < PREDICT``) the next choices at those points (``_next_choices``) that collide are
     marked the same way.
     -> ``(candidates checked, candidates marked, marked per (robot part, object))``."""
@@ -543,6 +550,12 @@ def mark(
         rows = np.concatenate([go_l, go_r])
         rel = np.concatenate(new_rel).reshape(-1, span)
     _forbid_cells(st, M, *(np.concatenate(x) for x in zip(*cells, strict=True)))
+    if edges and depth == 0:
+        e_pts, e_gam, e_br = _edges(problem, store, model, pts, gam, br)
+        if e_pts.size:
+            twin = [(e_pts, e_br ^ 1, e_gam)] if len(model.groups["branch"]) == 0 else []
+            _forbid_cells(st, M, *(np.concatenate(x) for x in zip((e_pts, e_br, e_gam), *twin, strict=True)))
+            colliding += e_pts.size * (1 + len(twin))
     if depth < PREDICT:
         nxt = _next_choices(problem, store, model, pts, br)
         if len(nxt):
@@ -585,6 +598,39 @@ def _walk(
         j, g, b, step = j[hit], g[hit], b[hit], step[hit]
         out.append((j, g, b))
         j = j + step
+    if not out:
+        empty = np.zeros(0, dtype=np.int64)
+        return empty, empty, empty
+    return tuple(np.concatenate(x).astype(np.int64) for x in zip(*out, strict=True))  # type: ignore[return-value]
+
+
+def _edges(
+    problem: Problem, store: CandidateStore, model: CollisionModel, pts: I64, gam: I64, br: I64
+) -> tuple[I64, I64, I64]:
+    """At the CL points ``pts (P,)`` whose choice ``(gam, br)`` was marked with its interval, the
+    first otherwise feasible γ on either side of the marked run on branch ``br`` (where the next
+    programme moves to when it stays near: the interval's edge), checked as ``find`` checks the
+    plan's poses, one γ further out while it collides, up to ``EDGE`` each side -> those that
+    collide ``(points, γ indices, branches)``. The block query and the pose check bound the
+    clearance at other samples of the distance field: where they disagree about the edge (the query
+    proves it clear, the check cannot), the next round would find it, one γ a round."""
+    M = problem.M
+    feas = store.reasons_at(pts)[br, np.arange(pts.size)] == Reason.FEASIBLE  # (P, M)
+    out: list[tuple[I64, I64, I64]] = []
+    for side in (1, -1):
+        idx = (gam[:, None] + side * np.arange(1, M)) % M  # (P, M - 1) outwards from the choice
+        f = np.take_along_axis(feas, idx, axis=1)
+        has = np.flatnonzero(f.any(axis=1))
+        j, g, b = pts[has], idx[has, np.argmax(f[has], axis=1)], br[has]
+        for _ in range(EDGE):
+            if j.size == 0:
+                break
+            hit = np.flatnonzero(_pose_clearance(model, _poses(problem, j, g, b)) <= ROOM)
+            j, g, b = j[hit], g[hit], b[hit]
+            out.append((j, g, b))
+            g = (g + side) % M
+            ok = np.flatnonzero(store.reasons_at(j)[b, np.arange(j.size), g] == Reason.FEASIBLE)
+            j, g, b = j[ok], g[ok], b[ok]
     if not out:
         empty = np.zeros(0, dtype=np.int64)
         return empty, empty, empty
