@@ -38,8 +38,8 @@ SOLVE_CELLS = 1 << 23
 #: the feasible γ and reach bits, about 1.4 bytes per (point, γ) for ``sum``) the programmes of
 #: the collision rounds keep (``choose(..., keep=True)``), so that a segment a mark changed is
 #: resumed at its first changed row instead of solved again from its start (``stale``); beyond
-#: it a segment is solved from its start as without. The 20k-point bench keeps 8.4 MiB (20 039
-#: rows of one branch at M = 360, and the branches that a mark makes differ from their twins)
+#: it a segment is solved from its start as without. The 20k-point bench keeps 10.5 MiB at most
+#: (its 40 segments of 501 points, one programme each at M = 360: 274 kB each)
 KEEP_BYTES = 64 << 20
 
 
