@@ -490,7 +490,8 @@ def solve_kept(
     # the row each job resumes after (−1: nothing changed, its kept result is its result)
     start = np.zeros(len(jobs), dtype=np.int64)
     usable: list[Forward | None] = [None] * len(jobs)
-    exact = [not np.isposinf(k).any() for k, _ in jobs]
+    asked = resume is not None or any(wants)
+    exact = [asked and not np.isposinf(k).any() for k, _ in jobs]
     for i, (k, _) in enumerate(jobs):
         fw = None if resume is None else resume[i]
         if fw is None or not exact[i] or not _resumable(fw, k, D, penalty, objective, floor):
