@@ -332,3 +332,27 @@ def test_the_edges_of_a_marked_interval_are_checked_as_the_plan_is_and_returned_
     pts, gam, br = collide._edges(problem, store, model, np.array([mid]), np.array([g]), np.array([b]))
     assert set(pts.tolist()) == {mid} and set(br.tolist()) == {b}
     assert sorted(gam.tolist()) == sorted(want)
+
+
+def test_the_marking_solves_the_ik_of_the_asked_arm_alone_with_the_same_values(free):
+    from postproc.optimise import collide, kernel
+    from postproc.optimise.problem import build_problem
+
+    cell0, plan0 = free
+    problem = build_problem(long_path(), cell0)
+    rng = np.random.default_rng(3)
+    pts = np.sort(rng.choice(len(problem.toolpath), 40, replace=False))
+    cols = rng.integers(0, problem.M, (pts.size, 9))
+    coeffs = kernel.linear_pose_coeffs(problem.R0[pts], problem.p[pts], problem.tcp_T_flange)
+    E = np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, problem.cos_sin[:, cols]))
+    asked = np.zeros((8, pts.size), dtype=bool)
+    b = K.branch_index(cell0.robot, plan0.q[pts]).astype(np.int64)  # the plan's: reachable
+    asked[b, np.arange(pts.size)] = True
+    asked[b ^ 1, np.arange(pts.size)] = True  # a branch and its wrist twin: one arm
+    asked[:, :5] = True  # and some rows asking every branch
+    got = collide._arm_ik(problem, E, asked)
+    want, _ = kernel.ik_block(problem.kp, E)
+    sel = np.broadcast_to(asked[:, None, :, None], want.shape)
+    np.testing.assert_array_equal(got[sel], want[sel])
+    assert np.isfinite(want[sel]).mean() > 0.5
+    assert np.isnan(got[~sel]).all()

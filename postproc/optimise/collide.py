@@ -108,7 +108,8 @@ SCREEN = 0.01
 #: the marking's block queries answer a γ between two contacts a stride apart (``block.STRIDE``)
 #: as a contact without checking it (``check_block(fill=True)``): they mark everything the exact
 #: query marks and some clear γ in between (which only forbids an option: every plan is checked
-#: again); on the 20k bench's marking 44 % fewer capsule evaluations
+#: again); on the 20k bench's marking 30 % fewer capsule evaluations (55 % with the bounds from
+#: any bounded neighbour, ``block._coherent``)
 FILL = True
 #: from a colliding choice, the same γ and branch at up to this many CL points before and after it
 #: are checked as the plan's poses are (``_walk``) while they collide, and marked with their
