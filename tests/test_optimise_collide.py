@@ -253,3 +253,106 @@ def test_the_whole_store_reads_and_marks_as_point_by_point():
         ref.forbid(j, r)
     np.testing.assert_array_equal(st.reason, ref.reason)
     assert (st.reason == Reason.COLLISION).any() and (st.reason != before).any()
+
+
+def test_the_walk_along_the_path_returns_the_next_points_at_that_gamma_while_they_collide(free):
+    # from a colliding choice, ``mark`` checks the same γ and branch at the CL points after and
+    # before it, as ``find`` checks a plan's pose (a box: exact clearances), one point further while
+    # it collides, and marks those too: what the next rounds would otherwise find one at a time
+    from postproc.optimise import collide, evaluate
+    from postproc.optimise.problem import Timings, build_problem
+
+    cell0, plan0 = free
+    mid = len(plan0) // 2
+    cell = _with(make_cell(), _bracket_box(cell0, plan0.q[mid]))
+    problem = build_problem(long_path(), cell)
+    store = evaluate.evaluate(problem, Timings())
+    model = cache.model_for(cell, problem.toolpath)
+    assert model is not None
+    b = int(K.branch_index(cell.robot, plan0.q[mid : mid + 1])[0])
+    grid = np.asarray(problem.grid)
+    g = int(np.argmin(np.abs(np.angle(np.exp(1j * (grid - plan0.gamma[mid]))))))
+
+    def collides(j: int) -> bool:
+        if not store.feasible(b, j, j + 1)[0][g]:
+            return False
+        qj = problem.ik(j, j + 1)[0][b, :, 0, g]
+        return bool(check_joints(model, qj[None], exact_below=0.05).clearance[0] <= collide.ROOM + 1e-6)
+
+    assert collides(mid)
+    want = []
+    for step in (1, -1):
+        j = mid + step
+        while abs(j - mid) <= collide.WALK and 0 <= j < len(plan0) and collides(j):
+            want.append(j)
+            j += step
+    assert want, "the box reaches the next points at that γ"
+    one = np.array([mid], dtype=np.int64)
+    pts, gam, br = collide._walk(problem, store, model, one, np.array([g]), np.array([b]))
+    assert sorted(pts.tolist()) == sorted(want)
+    assert set(gam.tolist()) == {g} and set(br.tolist()) == {b}
+
+
+def test_the_edges_of_a_marked_interval_are_checked_as_the_plan_is_and_returned_while_they_collide(free):
+    # the block query and the pose check bound the clearance at other samples: where the query
+    # proved the edge of a colliding interval clear and the pose check cannot, the next round would
+    # find it there; ``_edges`` checks the first feasible γ beyond each side of the marked run, and
+    # further out while it collides (here the run is marked by hand: γ ± 3 around the choice)
+    from postproc.optimise import collide, evaluate
+    from postproc.optimise.problem import Timings, build_problem
+
+    cell0, plan0 = free
+    mid = len(plan0) // 2
+    cell = _with(make_cell(), _bracket_box(cell0, plan0.q[mid]))
+    problem = build_problem(long_path(), cell)
+    store = evaluate.evaluate(problem, Timings())
+    model = cache.model_for(cell, problem.toolpath)
+    assert model is not None
+    M = problem.M
+    b = int(K.branch_index(cell.robot, plan0.q[mid : mid + 1])[0])
+    grid = np.asarray(problem.grid)
+    g = int(np.argmin(np.abs(np.angle(np.exp(1j * (grid - plan0.gamma[mid]))))))
+    collide._forbid_cells(store, M, np.full(7, mid), np.full(7, b), g + np.arange(-3, 4))
+
+    def collides(gg: int) -> bool:
+        qj = problem.ik(mid, mid + 1)[0][b, :, 0, gg % M]
+        return bool(check_joints(model, qj[None], exact_below=0.05).clearance[0] <= collide.ROOM + 1e-6)
+
+    want = []
+    for side in (1, -1):
+        gg = g + side * 4
+        while not store.feasible(b, mid, mid + 1)[0][gg % M]:
+            gg += side
+        for _ in range(collide.EDGE):
+            if not (store.feasible(b, mid, mid + 1)[0][gg % M] and collides(gg)):
+                break
+            want.append(gg % M)
+            gg += side
+    assert want, "the box reaches beyond γ ± 3"
+    pts, gam, br = collide._edges(problem, store, model, np.array([mid]), np.array([g]), np.array([b]))
+    assert set(pts.tolist()) == {mid} and set(br.tolist()) == {b}
+    assert sorted(gam.tolist()) == sorted(want)
+
+
+def test_the_marking_solves_the_ik_of_the_asked_arm_alone_with_the_same_values(free):
+    from postproc.optimise import collide, kernel
+    from postproc.optimise.problem import build_problem
+
+    cell0, plan0 = free
+    problem = build_problem(long_path(), cell0)
+    rng = np.random.default_rng(3)
+    pts = np.sort(rng.choice(len(problem.toolpath), 40, replace=False))
+    cols = rng.integers(0, problem.M, (pts.size, 9))
+    coeffs = kernel.linear_pose_coeffs(problem.R0[pts], problem.p[pts], problem.tcp_T_flange)
+    E = np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, problem.cos_sin[:, cols]))
+    asked = np.zeros((8, pts.size), dtype=bool)
+    b = K.branch_index(cell0.robot, plan0.q[pts]).astype(np.int64)  # the plan's: reachable
+    asked[b, np.arange(pts.size)] = True
+    asked[b ^ 1, np.arange(pts.size)] = True  # a branch and its wrist twin: one arm
+    asked[:, :5] = True  # and some rows asking every branch
+    got = collide._arm_ik(problem, E, asked)
+    want, _ = kernel.ik_block(problem.kp, E)
+    sel = np.broadcast_to(asked[:, None, :, None], want.shape)
+    np.testing.assert_array_equal(got[sel], want[sel])
+    assert np.isfinite(want[sel]).mean() > 0.5
+    assert np.isnan(got[~sel]).all()

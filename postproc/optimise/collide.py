@@ -11,8 +11,11 @@ optimisation, and almost all of them are far from where the plan goes. So the ch
    sampled, followed through the IK on its branch, ``postproc.collision.sweep.check_paths``);
 3. around every colliding pose the γ values of its branch and its wrist twin are checked outwards
    on both sides (``WINDOW`` values at a time, further while the edge still collides), so the
-   whole colliding interval is marked at once; those candidates get ``Reason.COLLISION`` in the
-   store (the DP never picks them again, the γ map shows them, ``UnreachableError`` names them);
+   whole colliding interval is marked at once (the γ values between two contacts a stride apart
+   are marked without a check of their own, ``FILL``); those candidates get ``Reason.COLLISION``
+   in the store (the DP never picks them again, the γ map shows them, ``UnreachableError`` names
+   them); the same γ on the same branch at the CL points before and after is checked as a plan's
+   pose is, further along the path while it collides, and marked so too (``WALK``);
    a move that collides between two clear poses marks both its poses, in a wider band of γ each
    time the same move is found again; then the γ the next programme would most likely take at
    those points (the branch's stiffest γ left, ``PREDICT``) is checked as a plan's pose is, and
@@ -102,6 +105,22 @@ NEAR = 2 * ROOM
 #: poses nearer than it up to ``EXACT_BELOW`` (the plan keeps ``ROOM``: the objects it works near
 #: come closer than this somewhere, the same figure at a fraction of the cost)
 SCREEN = 0.01
+#: the marking's block queries answer a γ between two contacts a stride apart (``block.STRIDE``)
+#: as a contact without checking it (``check_block(fill=True)``): they mark everything the exact
+#: query marks and some clear γ in between (which only forbids an option: every plan is checked
+#: again); on the 20k bench's marking 30 % fewer capsule evaluations (55 % with the bounds from
+#: any bounded neighbour, ``block._coherent``)
+FILL = True
+#: from a colliding choice, the same γ and branch at up to this many CL points before and after it
+#: are checked as the plan's poses are (``_walk``) while they collide, and marked with their
+#: intervals: the next programme would otherwise move along the path at that γ into them, one
+#: round at a time (on the 20k bench four rounds of one point each)
+WALK = 8
+#: in the rounds after the first (a few hundred points, not thousands: each check resolves a
+#: pose near an object), the first γ left on either side of a marked interval is checked as the
+#: plan's poses are (``_edges``), and up to this many further out while they collide: the block
+#: query may prove clear what the pose check cannot, and the next round would find it there
+EDGE = 4
 
 
 @dataclass(frozen=True)
@@ -187,7 +206,7 @@ def avoid(problem: Problem, store: CandidateStore, timings: Timings) -> tuple[Av
             n_moves += int(found.move.sum())
             full = rnd + 1 >= FULL_AFTER
             rnd += 1
-            c, k, p = mark(problem, store, model, found, full, seen)
+            c, k, p = mark(problem, store, model, found, full, seen, edges=rnd > 1)
             checked += c
             colliding += k
             pairs.update(p)
@@ -241,7 +260,7 @@ def recheck(
     t0 = time.perf_counter()
     found = find(model, problem, rows, path)
     if len(found):
-        mark(problem, store, model, found, seen={int(j): 1 for j in found.point[found.move]})
+        mark(problem, store, model, found, seen={int(j): 1 for j in found.point[found.move]}, edges=True)
         _drop_stale(solved, found.point)
     timings.tick("collide", t0)
     return bool(len(found))
@@ -447,11 +466,15 @@ def mark(
     full: bool = False,
     seen: dict[int, int] | None = None,
     depth: int = 0,
+    edges: bool = False,
 ) -> tuple[int, int, Counter[tuple[str, str]]]:
     """Check around every colliding choice of ``found`` and mark what collides ``Reason.COLLISION``
     in ``store``: on the choice's branch and its wrist twin, γ outwards from the choice
-    (``WINDOW`` values a step, further on a side while its edge collides); ``full``: every γ and
-    branch of those points. A move that collides between clear poses marks the pose it arrives at.
+    (``WINDOW`` values a step, further on a side while its edge collides; ``FILL``); ``full``: every
+    γ and branch of those points. A move that collides between clear poses marks the pose it
+    arrives at. A colliding pose's γ at the points next to it along the path (``_walk``; not from
+    the predicted choices) is marked the same way where it collides; ``edges``: so are the γ
+    values just outside each marked interval where they collide (``_edges``; the later rounds).
     Then (``depth < PREDICT``) the next choices at those points (``_next_choices``) that collide are
     marked the same way.
     -> ``(candidates checked, candidates marked, marked per (robot part, object))``."""
@@ -478,6 +501,9 @@ def mark(
     pts, gam, br = found.point[pose], found.gamma[pose], found.branch[pose]
     if pts.size == 0:
         return checked, colliding, pairs
+    if depth == 0:  # (not from the predicted choices: their points' own choices are marked)
+        w_pts, w_gam, w_br = _walk(problem, store, model, pts, gam, br)
+        pts, gam, br = np.r_[pts, w_pts], np.r_[gam, w_gam], np.r_[br, w_br]
     # the choice itself is marked whatever the block query's bounds (both are lower bounds,
     # computed at other samples) say about it: the plan's check found it colliding. The marks are
     # written once at the end (one ``forbid`` per point): the queries below look only at γ values
@@ -526,6 +552,12 @@ def mark(
         rows = np.concatenate([go_l, go_r])
         rel = np.concatenate(new_rel).reshape(-1, span)
     _forbid_cells(st, M, *(np.concatenate(x) for x in zip(*cells, strict=True)))
+    if edges and depth == 0:
+        e_pts, e_gam, e_br = _edges(problem, store, model, pts, gam, br)
+        if e_pts.size:
+            twin = [(e_pts, e_br ^ 1, e_gam)] if len(model.groups["branch"]) == 0 else []
+            _forbid_cells(st, M, *(np.concatenate(x) for x in zip((e_pts, e_br, e_gam), *twin, strict=True)))
+            colliding += e_pts.size * (1 + len(twin))
     if depth < PREDICT:
         nxt = _next_choices(problem, store, model, pts, br)
         if len(nxt):
@@ -534,6 +566,77 @@ def mark(
             colliding += k
             pairs.update(p)
     return checked, colliding, pairs
+
+
+def _poses(problem: Problem, pts: I64, g: I64, br: I64) -> F64:
+    """``(P, 6)`` the axis values at CL points ``pts (P,)``, γ grid indices ``g (P,)``, branches
+    ``br (P,)``."""
+    coeffs = kernel.linear_pose_coeffs(problem.R0[pts], problem.p[pts], problem.tcp_T_flange)  # (P, 12, 3)
+    cs = problem.cos_sin[:, g[:, None]]  # (3, P, 1)
+    q8, _ = kernel.ik_block(problem.kp, np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, cs)))
+    return np.asarray(q8[br, :, np.arange(pts.size), 0])
+
+
+def _walk(
+    problem: Problem, store: CandidateStore, model: CollisionModel, pts: I64, gam: I64, br: I64
+) -> tuple[I64, I64, I64]:
+    """From the colliding choices ``(pts, gam, br) (P,)``, the same γ and branch at the CL points
+    after and before them (other than ``pts``), one point further while it collides (checked as
+    ``find`` checks the plan's poses), up to ``WALK`` points each way -> those that collide
+    ``(points, γ indices, branches)``. The next programme would otherwise move along the path at
+    that γ into them, one round each."""
+    N = len(problem.toolpath)
+    out: list[tuple[I64, I64, I64]] = []
+    step = np.repeat(np.array([1, -1], dtype=np.int64), pts.size)  # both ways in one batch
+    j, g, b = np.r_[pts, pts] + step, np.r_[gam, gam], np.r_[br, br]
+    for _ in range(WALK):
+        ok = np.flatnonzero((j >= 0) & (j < N))
+        ok = ok[~np.isin(j[ok], pts)]  # not into a point whose own choice is marked
+        ok = ok[store.reasons_at(j[ok])[b[ok], np.arange(ok.size), g[ok]] == Reason.FEASIBLE]
+        if ok.size == 0:
+            break
+        j, g, b, step = j[ok], g[ok], b[ok], step[ok]
+        hit = np.flatnonzero(_pose_clearance(model, _poses(problem, j, g, b)) <= ROOM)
+        j, g, b, step = j[hit], g[hit], b[hit], step[hit]
+        out.append((j, g, b))
+        j = j + step
+    if not out:
+        empty = np.zeros(0, dtype=np.int64)
+        return empty, empty, empty
+    return tuple(np.concatenate(x).astype(np.int64) for x in zip(*out, strict=True))  # type: ignore[return-value]
+
+
+def _edges(
+    problem: Problem, store: CandidateStore, model: CollisionModel, pts: I64, gam: I64, br: I64
+) -> tuple[I64, I64, I64]:
+    """At the CL points ``pts (P,)`` whose choice ``(gam, br)`` was marked with its interval, the
+    first otherwise feasible γ on either side of the marked run on branch ``br`` (where the next
+    programme moves to when it stays near: the interval's edge), checked as ``find`` checks the
+    plan's poses, one γ further out while it collides, up to ``EDGE`` each side -> those that
+    collide ``(points, γ indices, branches)``. The block query and the pose check bound the
+    clearance at other samples of the distance field: where they disagree about the edge (the query
+    proves it clear, the check cannot), the next round would find it, one γ a round."""
+    M = problem.M
+    feas = store.reasons_at(pts)[br, np.arange(pts.size)] == Reason.FEASIBLE  # (P, M)
+    out: list[tuple[I64, I64, I64]] = []
+    for side in (1, -1):
+        idx = (gam[:, None] + side * np.arange(1, M)) % M  # (P, M - 1) outwards from the choice
+        f = np.take_along_axis(feas, idx, axis=1)
+        has = np.flatnonzero(f.any(axis=1))
+        j, g, b = pts[has], idx[has, np.argmax(f[has], axis=1)], br[has]
+        for _ in range(EDGE):
+            if j.size == 0:
+                break
+            hit = np.flatnonzero(_pose_clearance(model, _poses(problem, j, g, b)) <= ROOM)
+            j, g, b = j[hit], g[hit], b[hit]
+            out.append((j, g, b))
+            g = (g + side) % M
+            ok = np.flatnonzero(store.reasons_at(j)[b, np.arange(j.size), g] == Reason.FEASIBLE)
+            j, g, b = j[ok], g[ok], b[ok]
+    if not out:
+        empty = np.zeros(0, dtype=np.int64)
+        return empty, empty, empty
+    return tuple(np.concatenate(x).astype(np.int64) for x in zip(*out, strict=True))  # type: ignore[return-value]
 
 
 def _next_choices(problem: Problem, store: CandidateStore, model: CollisionModel, pts: I64, br: I64) -> Found:
@@ -548,11 +651,7 @@ def _next_choices(problem: Problem, store: CandidateStore, model: CollisionModel
     if pts.size == 0:
         return Found(empty, empty, empty, np.zeros(0, dtype=bool), empty, np.zeros((0, 6)))
     g = np.nanargmax(kap, axis=1).astype(np.int64)
-    coeffs = kernel.linear_pose_coeffs(problem.R0[pts], problem.p[pts], problem.tcp_T_flange)  # (P, 12, 3)
-    cs = problem.cos_sin[:, g[:, None]]  # (3, P, 1)
-    q8, _ = kernel.ik_block(problem.kp, np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, cs)))
-    q = np.asarray(q8[br, :, np.arange(pts.size), 0])  # (P, 6)
-    hit = _pose_clearance(model, q) <= ROOM
+    hit = _pose_clearance(model, _poses(problem, pts, g, br)) <= ROOM
     k = int(hit.sum())
     return Found(pts[hit], g[hit], br[hit], np.zeros(k, dtype=bool), np.full(k, -1, dtype=np.int64),
                  np.full((k, 6), np.nan))
@@ -591,12 +690,14 @@ def _check_rows(
         cc = cols[lo:hi]
         coeffs = kernel.linear_pose_coeffs(problem.R0[p], problem.p[p], tcp_T_flange)  # (p, 12, 3)
         cs = problem.cos_sin[:, cc]  # (3, p, W)
-        q, _ = kernel.ik_block(problem.kp, np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, cs)))
+        E = np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, cs))  # (12, p, W)
+        asked = branches[:, lo:hi]
+        q = _arm_ik(problem, E, asked)
         reason = np.take_along_axis(st.reasons_at(p), cc[None], axis=2)  # (8, p, W)
-        check = (reason == Reason.FEASIBLE) & branches[:, lo:hi, None]
+        check = (reason == Reason.FEASIBLE) & asked[:, :, None]
         if skip is not None:
             check[skip[0][lo:hi], np.arange(hi - lo), skip[1][lo:hi]] = False
-        res = check_block(model, q, check, exact_below=ROOM, decide=True, near_below=NEAR)
+        res = check_block(model, q, check, exact_below=ROOM, decide=True, near_below=NEAR, fill=FILL)
         col = (res.clearance <= ROOM) & check
         return int(check.sum()), hi, col, res.part[col], res.obstacle[col]
 
@@ -612,11 +713,35 @@ def _check_rows(
         hit[:, lo:hi] = col
         if not col.any():
             continue
-        for (pp, oo), num in Counter(zip(part.tolist(), obst.tolist(), strict=True)).items():
-            pairs[(_name(names_p, pp), _name(names_o, oo))] += num
+        # one key per (robot part, object), counted in numpy (a Counter of 380 000 tuples: 0.04 s)
+        span = len(names_o) + 2
+        key, num = np.unique((part.astype(np.int64) + 1) * span + obst + 1, return_counts=True)
+        for kk, nn in zip(key.tolist(), num.tolist(), strict=True):
+            pairs[(_name(names_p, kk // span - 1), _name(names_o, kk % span - 1))] += nn
         b, i, w = np.nonzero(col)
         cells.append((pts[lo + i], b, cols[lo + i, w]))
     return hit, checked
+
+
+def _arm_ik(problem: Problem, E: F64, asked: NDArray[np.bool_]) -> F64:
+    """``q (8, 6, P, W)`` of the flange poses ``E (12, P, W)`` on the branches ``asked (8, P)``
+    (NaN elsewhere): where a row asks the branches of one arm solution only (the marking asks a
+    branch and its wrist twin), ``kernel.ik_block`` computes that arm's two alone for those rows,
+    the same values; the other rows get all 8."""
+    arms = asked.reshape(4, 2, -1).any(axis=1)  # (4, P)
+    one = arms.sum(axis=0) == 1
+    if not one.any():
+        return kernel.ik_block(problem.kp, E)[0]
+    q = np.full((8, 6) + E.shape[1:], np.nan)
+    arm = np.argmax(arms, axis=0)
+    for a in np.unique(arm[one]).tolist():
+        rows = np.flatnonzero(one & (arm == a))
+        qa, _ = kernel.ik_block(problem.kp, np.ascontiguousarray(E[:, rows]), arm=a)
+        q[2 * a : 2 * a + 2, :, rows] = qa[2 * a : 2 * a + 2]
+    rest = np.flatnonzero(~one)
+    if rest.size:
+        q[:, :, rest] = kernel.ik_block(problem.kp, np.ascontiguousarray(E[:, rest]))[0]
+    return q
 
 
 def _forbid_cells(store: CandidateStore, M: int, point: I64, branch: I64, gamma: I64) -> None:
