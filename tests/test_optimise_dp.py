@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
-from postproc.optimise import dp
+from postproc.optimise import baseline_paths, dp
 
 
 def random_instance(seed: int, L: int, M: int, D: int, p_infeasible: float = 0.2, p_blocked: float = 0.2):
@@ -128,7 +128,7 @@ def test_greedy_constant_and_min_motion_are_feasible_and_no_better_than_the_dp()
         value, path = dp.viterbi_sum(kappa[None], masks[None], 2, 0.0)
         if not np.isfinite(value[0]):
             continue
-        for p in (dp.greedy(kappa, masks, 2), dp.best_constant(kappa, masks, 2)):
+        for p in (baseline_paths.greedy(kappa, masks, 2), baseline_paths.best_constant(kappa, masks, 2)):
             ok = p >= 0
             if ok.all():
                 assert all(allowed(masks, 2, 10, j, p[j - 1], p[j]) for j in range(1, 8))
@@ -139,7 +139,7 @@ def test_greedy_constant_and_min_motion_are_feasible_and_no_better_than_the_dp()
             np.float32(np.inf),
         ).astype(np.float32)
         feas = ~np.isnan(kappa)
-        mm = dp.min_motion([(cost[:3], feas[:3]), (cost[3:], feas[3:])], 2)
+        mm = baseline_paths.min_motion([(cost[:3], feas[:3]), (cost[3:], feas[3:])], 2)
         assert (mm >= 0).all()
         assert all(allowed(masks, 2, 10, j, mm[j - 1], mm[j]) for j in range(1, 8))
 
@@ -147,7 +147,7 @@ def test_greedy_constant_and_min_motion_are_feasible_and_no_better_than_the_dp()
 def test_best_constant_picks_the_largest_feasible_sum():
     kappa = np.array([[1.0, 2.0, 3.0], [1.0, 2.0, np.nan], [1.0, 2.0, 3.0]], dtype=np.float32)
     masks = np.full((3, 3), 0b111, dtype=np.uint64)
-    assert dp.best_constant(kappa, masks, 1).tolist() == [1, 1, 1]
+    assert baseline_paths.best_constant(kappa, masks, 1).tolist() == [1, 1, 1]
 
 
 def test_step_masks_equal_a_direct_comparison_of_every_pair():

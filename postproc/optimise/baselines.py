@@ -14,7 +14,7 @@ from collections.abc import Iterator
 import numpy as np
 from numpy.typing import NDArray
 
-from postproc.optimise import dp, turns
+from postproc.optimise import baseline_paths, turns
 from postproc.optimise.exact import exact_at
 from postproc.optimise.plan import Baseline
 from postproc.optimise.problem import Problem
@@ -36,9 +36,9 @@ def segment_paths(
     m = store.masks(b, lo - off, hi - off)
     D = problem.D
     return (
-        dp.greedy(k, m, D),
-        dp.best_constant(k, m, D),
-        dp.min_motion(motion_blocks(problem, store, off, b, lo, hi), D),
+        baseline_paths.greedy(k, m, D),
+        baseline_paths.best_constant(k, m, D),
+        baseline_paths.min_motion(motion_blocks(problem, store, off, b, lo, hi), D),
     )
 
 
@@ -81,5 +81,5 @@ def motion_blocks(
         prev = np.concatenate([q[:, :1] if q_last is None else q_last, q[:, :-1]], axis=1)
         q_last = q[:, -1:]
         masks = store.masks(b, blo - off, bhi - off)
-        cost = dp.motion_cost(prev, q, weights, problem.kp.wide, masks, problem.D)
+        cost = baseline_paths.motion_cost(prev, q, weights, problem.kp.wide, masks, problem.D)
         yield cost, store.feasible(b, blo - off, bhi - off)

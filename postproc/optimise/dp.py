@@ -1,4 +1,4 @@
-"""Exact dynamic programmes over the γ grid of one segment (docs/method.md §5), and the baselines.
+"""Exact dynamic programmes over the γ grid of one segment (docs/method.md §5).
 
 A segment of L points, a γ grid of M values (circular: [−180°, 180°)), per point and grid value a
 stiffness ``κ (L, M)`` float32 (NaN = infeasible pose) and transition masks ``masks (L, M)`` uint64:
@@ -21,7 +21,6 @@ over the points.  Memory is O(B·L·M) small numbers: back-pointers int8 (offset
 
 from __future__ import annotations
 
-from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -94,7 +93,7 @@ def step_masks(
             allow = np.ones((K, L, M), dtype=bool)
         whole = rows.size == L
         a, bp, li = (A, Bp, lim32[:, i, None]) if whole else (A[rows], Bp[rows], lim32[rows, i][:, None])
-        for k, bpk in enumerate(_shifted(bp, D)):  # bpk[:, g] = bp[:, g + k − D]
+        for k, bpk in enumerate(shifted(bp, D)):  # bpk[:, g] = bp[:, g + k − D]
             with np.errstate(invalid="ignore"):
                 ok = _dist(a, bpk, w) <= li
             if whole:
@@ -131,7 +130,7 @@ def _windows(V: F32, D: int) -> F32:
     return V[..., _window_index(V.shape[-1], D)]
 
 
-def _shifted(X: NDArray[np.floating], D: int) -> list[NDArray[np.floating]]:
+def shifted(X: NDArray[np.floating], D: int) -> list[NDArray[np.floating]]:
     """``X (L, M)`` -> the 2D+1 views ``X[:, (g + k − D) mod M]`` (k = 0..2D), without copies."""
     M = X.shape[1]
     ext = np.concatenate([X[:, M - D :], X, X[:, :D]], axis=1) if D else X
@@ -578,142 +577,4 @@ def path_kappa(kappa: F32, path: NDArray[np.int64]) -> NDArray[np.float64]:
     out = np.full(path.shape, np.nan)
     ok = path >= 0
     out[ok] = kappa[np.flatnonzero(ok), path[ok]]
-    return out
-
-
-# ----------------------------------------------------------------------------------------------
-# Baselines (same robot, path, constraints and branch)
-# ----------------------------------------------------------------------------------------------
-
-
-def greedy(kappa: F32, masks: MASK, D: int) -> NDArray[np.int64]:
-    """Point by point: the stiffest feasible γ at the first point, then at each next point the
-    stiffest γ reachable from the previous choice.  When it gets stuck (no reachable feasible γ)
-    the point is marked −1 and the search restarts at the next point with any feasible γ."""
-    L, M = kappa.shape
-    kap = np.where(np.isnan(kappa), -np.inf, kappa.astype(np.float64))
-    path = np.full(L, -1, dtype=np.int64)
-    prev = -1
-    offs = np.arange(-D, D + 1)
-    for j in range(L):
-        if prev < 0:
-            g = int(np.argmax(kap[j]))
-            if np.isfinite(kap[j, g]):
-                path[j] = prev = g
-            continue
-        # candidates g = prev - shift for shift = k - D: predecessor prev = g + shift
-        gs = (prev - offs) % M
-        ks = offs + D  # bit index of predecessor shift (prev - g) = offs
-        bits = (masks[j, gs].astype(np.int64) >> ks) & 1
-        ok = bits.astype(bool) & np.isfinite(kap[j, gs])
-        if not ok.any():
-            prev = -1
-            g = int(np.argmax(kap[j]))
-            if np.isfinite(kap[j, g]):
-                path[j] = prev = g
-            continue
-        vals = np.where(ok, kap[j, gs] - 1e-9 * np.abs(offs), -np.inf)
-        g = int(gs[int(np.argmax(vals))])
-        path[j] = prev = g
-    return path
-
-
-def best_constant(kappa: F32, masks: MASK, D: int) -> NDArray[np.int64]:
-    """One γ for the whole segment (what a simple post does): the feasible constant γ (every pose
-    feasible and every joint step within limits at Δγ = 0) with the largest Σκ; −1 if none."""
-    L, M = kappa.shape
-    ok = ~np.isnan(kappa)
-    if L > 1:
-        stay = ((masks[1:].astype(np.int64) >> D) & 1).astype(bool)
-        ok_all = ok.all(axis=0) & stay.all(axis=0)
-    else:
-        ok_all = ok.all(axis=0)
-    if not ok_all.any():
-        return np.full(L, -1, dtype=np.int64)
-    total = np.where(ok_all, np.nansum(kappa.astype(np.float64), axis=0), -np.inf)
-    return np.full(L, int(np.argmax(total)), dtype=np.int64)
-
-
-def min_motion(blocks: Iterable[tuple[NDArray[np.float32], NDArray[np.bool_]]], D: int) -> NDArray[np.int64]:
-    """Minimum weighted joint motion (Descartes / RoboDK style): minimise Σ_j cost_j(g', g) over
-    feasible sequences.  ``blocks`` yields consecutive pieces of the segment: ``cost (Lb, 2D+1, M)``
-    float32, the transition cost from predecessor ``g + k − D`` (inf where not allowed; ignored for
-    the segment's first point, whose γ is free) and ``feasible (Lb, M)``.  Returns the grid index
-    per point, −1 everywhere if infeasible."""
-    INF = np.float32(np.inf)
-    backs: list[NDArray[np.int8]] = []
-    C: NDArray[np.float32] | None = None
-    ext = win = cand = k = None
-    for cost, feasible in blocks:
-        Lb, M = feasible.shape
-        if ext is None:
-            # C[(g + k − D) mod M] for all (k, g) as a strided view of C extended by D each side
-            ext = np.empty(M + 2 * D, dtype=np.float32)
-            win = np.lib.stride_tricks.as_strided(ext, (2 * D + 1, M), (ext.itemsize, ext.itemsize))
-            cand = np.empty((2 * D + 1, M), dtype=np.float32)
-            k = np.empty(M, dtype=np.intp)
-        assert win is not None and cand is not None and k is not None
-        back = np.zeros((Lb, M), dtype=np.int8)
-        infeasible = ~feasible
-        for j in range(Lb):
-            if C is None:
-                C = np.where(feasible[j], np.float32(0), INF).astype(np.float32)
-                continue
-            ext[D : D + M] = C
-            ext[:D] = C[M - D :]
-            ext[D + M :] = C[:D]
-            np.add(win, cost[j], out=cand)  # (K, M)
-            np.argmin(cand, axis=0, out=k)
-            back[j] = k
-            np.min(cand, axis=0, out=C)
-            C[infeasible[j]] = INF
-        backs.append(back)
-    if C is None:
-        return np.zeros(0, dtype=np.int64)
-    allback = np.concatenate(backs)
-    L, M = allback.shape
-    path = np.full(L, -1, dtype=np.int64)
-    end = int(np.argmin(C))
-    if not np.isfinite(C[end]):
-        return path
-    path[-1] = end
-    for j in range(L - 1, 0, -1):
-        g = path[j]
-        path[j - 1] = (g + int(allback[j, g]) - D) % M
-    return path
-
-
-def motion_cost(
-    q_prev: NDArray[np.floating],
-    q: NDArray[np.floating],
-    weights: NDArray[np.floating],
-    wide: NDArray[np.bool_],
-    masks: MASK,
-    D: int,
-) -> NDArray[np.float32]:
-    """``(L, 2D+1, M)`` float32 Σ_i w_i|Δq_i| from predecessor ``g + k − D`` to g (inf where the
-    mask forbids it); ``q_prev, q (6, L, M)``. Summed per shift k over the joints in order, in
-    preallocated (L, M) buffers (the same float32 sums as joint by joint)."""
-    _, L, M = q.shape
-    K = 2 * D + 1
-    out = np.empty((L, K, M), dtype=np.float32)
-    A = q.astype(np.float32)
-    shifted = [_shifted(q_prev[i].astype(np.float32), D) for i in range(6)]
-    w = [np.float32(weights[i]) for i in range(6)]
-    acc, d, e = (np.empty((L, M), dtype=np.float32) for _ in range(3))
-    two_pi = np.float32(2 * np.pi)
-    for k in range(K):
-        acc.fill(0.0)
-        for i in range(6):
-            np.subtract(A[i], shifted[i][k], out=d)
-            np.abs(d, out=d)
-            if wide[i]:
-                np.subtract(two_pi, d, out=e)
-                np.minimum(d, e, out=d)
-            d *= w[i]
-            acc += d
-        out[:, k] = acc
-    one = masks.dtype.type(1)
-    ok = ((masks[:, None, :] >> np.arange(K, dtype=masks.dtype)[None, :, None]) & one).astype(bool)
-    out[~(ok & np.isfinite(out))] = np.inf
     return out
