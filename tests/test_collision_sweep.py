@@ -140,18 +140,32 @@ def test_a_path_of_few_samples_through_a_thin_wall_is_found_between_its_samples(
     assert model.env.names[sw.obstacle[0]] == "wall"
 
 
+def _model_below_the_sweep() -> object:
+    """A 60 mm wall 250 mm below the flange at the middle of the sweep ``Q0 → Q1``."""
+    robot = _cell(60.0, [0.0, 0.0, 0.0]).robot  # type: ignore[attr-defined]
+    mid = K.fk(robot, (Q0 + Q1)[None] / 2)[0, :3, 3]
+    return prepare(_cell(60.0, list((mid + [0.0, 0.0, -0.25]) * 1000)))
+
+
+def _random_paths(rng: np.random.Generator, n_paths: int, per: int, far: int = 0) -> np.ndarray:
+    """``(n_paths · per, 6)``: random walks of ``per`` samples starting along ``Q0 → Q1``; the last
+    ``far`` of them short walks at ``Q0``."""
+    start = Q0 + rng.uniform(0, 1, (n_paths, 1)) * (Q1 - Q0) + rng.normal(0, 0.05, (n_paths, 6))
+    steps = rng.normal(0, 0.03, (n_paths, per - 1, 6))
+    if far:
+        start[-far:] = Q0
+        steps[-far:] *= 0.001
+    return np.concatenate([start[:, None], start[:, None] + np.cumsum(steps, axis=1)], axis=1).reshape(-1, 6)
+
+
 def test_paths_are_never_called_clear_where_dense_samples_touch() -> None:
     """Random joint paths near a box: the adaptive bound never says clear where poses sampled
     0.2 mm of capsule motion apart find a contact, and a positive bound is never above their
     smallest clearance."""
-    robot = _cell(60.0, [0.0, 0.0, 0.0]).robot  # type: ignore[attr-defined]
-    mid = K.fk(robot, (Q0 + Q1)[None] / 2)[0, :3, 3]
-    model = prepare(_cell(60.0, list((mid + [0.0, 0.0, -0.25]) * 1000)))
+    model = _model_below_the_sweep()
     rng = np.random.default_rng(7)
     n_paths, per = 40, 5
-    start = Q0 + rng.uniform(0, 1, (n_paths, 1)) * (Q1 - Q0) + rng.normal(0, 0.05, (n_paths, 6))
-    steps = rng.normal(0, 0.03, (n_paths, per - 1, 6))
-    q = np.concatenate([start[:, None], start[:, None] + np.cumsum(steps, axis=1)], axis=1).reshape(-1, 6)
+    q = _random_paths(rng, n_paths, per)
     first = np.arange(n_paths) * per
     sw = check_paths(model, q, first, np.full(n_paths, per))
     dense = np.full(n_paths, np.inf)
@@ -234,16 +248,10 @@ def test_a_sampled_path_is_swept_once_and_served_again_only_within_the_tolerance
     any sample, or with another number of samples, is swept again."""
     from postproc.collision import sweep
 
-    robot = _cell(60.0, [0.0, 0.0, 0.0]).robot  # type: ignore[attr-defined]
-    mid = K.fk(robot, (Q0 + Q1)[None] / 2)[0, :3, 3]
-    model = prepare(_cell(60.0, list((mid + [0.0, 0.0, -0.25]) * 1000)))
+    model = _model_below_the_sweep()
     rng = np.random.default_rng(5)
     n_paths, per = 30, 5
-    start = Q0 + rng.uniform(0, 1, (n_paths, 1)) * (Q1 - Q0) + rng.normal(0, 0.05, (n_paths, 6))
-    start[-5:] = Q0  # and a few short ones far from the box
-    steps = rng.normal(0, 0.03, (n_paths, per - 1, 6))
-    steps[-5:] *= 0.001
-    q = np.concatenate([start[:, None], start[:, None] + np.cumsum(steps, axis=1)], axis=1).reshape(-1, 6)
+    q = _random_paths(rng, n_paths, per, far=5)  # and a few short ones far from the box
     first, count = np.arange(n_paths) * per, np.full(n_paths, per)
     fresh = check_paths(model, q, first, count)
     sampled = fresh.samples > 2

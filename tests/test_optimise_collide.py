@@ -65,6 +65,22 @@ def _bracket_box(cell: object, q: np.ndarray) -> Obstacle:
                     size=np.array([0.03, 0.03, 0.03]))
 
 
+def _bracket_case(free):  # type: ignore[no-untyped-def]
+    """The free plan, its middle point, a cell with ``_bracket_box`` there, and that cell's
+    problem on ``long_path()``, evaluated store and collision model."""
+    from postproc.optimise import evaluate
+    from postproc.optimise.problem import Timings, build_problem
+
+    cell0, plan0 = free
+    mid = len(plan0) // 2
+    cell = _with(make_cell(), _bracket_box(cell0, plan0.q[mid]))
+    problem = build_problem(long_path(), cell)
+    store = evaluate.evaluate(problem, Timings())
+    model = cache.model_for(cell, problem.toolpath)
+    assert model is not None
+    return plan0, mid, cell, problem, store, model
+
+
 def test_a_cell_without_obstacles_has_no_collision_figures(free):
     _, plan = free
     assert plan.collision == {}
@@ -185,16 +201,9 @@ def test_the_next_choice_checked_is_the_stiffest_gamma_left_and_returned_only_wh
     # after marking the intervals around a plan's colliding choices, ``mark`` checks the γ the next
     # programme would most likely take there (the branch's stiffest γ left) as ``find`` checks a
     # plan's pose; with a box the clearances are exact, so "collides" is clearance <= ROOM exactly
-    from postproc.optimise import collide, evaluate
-    from postproc.optimise.problem import Timings, build_problem
+    from postproc.optimise import collide
 
-    cell0, plan0 = free
-    mid = len(plan0) // 2
-    cell = _with(make_cell(), _bracket_box(cell0, plan0.q[mid]))
-    problem = build_problem(long_path(), cell)
-    store = evaluate.evaluate(problem, Timings())
-    model = cache.model_for(cell, problem.toolpath)
-    assert model is not None
+    plan0, mid, cell, problem, store, model = _bracket_case(free)
     pts = np.arange(len(plan0), dtype=np.int64)
     br = K.branch_index(cell.robot, plan0.q).astype(np.int64)
     nxt = collide._next_choices(problem, store, model, pts, br)
@@ -259,16 +268,9 @@ def test_the_walk_along_the_path_returns_the_next_points_at_that_gamma_while_the
     # from a colliding choice, ``mark`` checks the same γ and branch at the CL points after and
     # before it, as ``find`` checks a plan's pose (a box: exact clearances), one point further while
     # it collides, and marks those too: what the next rounds would otherwise find one at a time
-    from postproc.optimise import collide, evaluate
-    from postproc.optimise.problem import Timings, build_problem
+    from postproc.optimise import collide
 
-    cell0, plan0 = free
-    mid = len(plan0) // 2
-    cell = _with(make_cell(), _bracket_box(cell0, plan0.q[mid]))
-    problem = build_problem(long_path(), cell)
-    store = evaluate.evaluate(problem, Timings())
-    model = cache.model_for(cell, problem.toolpath)
-    assert model is not None
+    plan0, mid, cell, problem, store, model = _bracket_case(free)
     b = int(K.branch_index(cell.robot, plan0.q[mid : mid + 1])[0])
     grid = np.asarray(problem.grid)
     g = int(np.argmin(np.abs(np.angle(np.exp(1j * (grid - plan0.gamma[mid]))))))
@@ -298,16 +300,9 @@ def test_the_edges_of_a_marked_interval_are_checked_as_the_plan_is_and_returned_
     # proved the edge of a colliding interval clear and the pose check cannot, the next round would
     # find it there; ``_edges`` checks the first feasible γ beyond each side of the marked run, and
     # further out while it collides (here the run is marked by hand: γ ± 3 around the choice)
-    from postproc.optimise import collide, evaluate
-    from postproc.optimise.problem import Timings, build_problem
+    from postproc.optimise import collide
 
-    cell0, plan0 = free
-    mid = len(plan0) // 2
-    cell = _with(make_cell(), _bracket_box(cell0, plan0.q[mid]))
-    problem = build_problem(long_path(), cell)
-    store = evaluate.evaluate(problem, Timings())
-    model = cache.model_for(cell, problem.toolpath)
-    assert model is not None
+    plan0, mid, cell, problem, store, model = _bracket_case(free)
     M = problem.M
     b = int(K.branch_index(cell.robot, plan0.q[mid : mid + 1])[0])
     grid = np.asarray(problem.grid)
