@@ -238,10 +238,16 @@ class Forward:
         return sum(a.nbytes for a in arrays if a is not None)
 
 
+def _checkpoints(L: int) -> int:
+    """The rows of a segment of ``L`` points whose forward values a ``Forward`` keeps: CHECKPOINT,
+    2·CHECKPOINT, … below L."""
+    return max(0, -(-L // CHECKPOINT) - 1)
+
+
 def forward_bytes(L: int, M: int, objective: str) -> int:
     """Bytes of the ``Forward`` of a segment of ``L`` points on an ``M``-value grid (at most)."""
     packed = L * ((M + 7) // 8)
-    saved = max(0, -(-L // CHECKPOINT) - 1) * M * 4
+    saved = _checkpoints(L) * M * 4
     if objective == "maxmin":
         return packed + saved
     return 2 * packed + saved + L * M + L * 8
@@ -283,6 +289,22 @@ def _start_row(r: int) -> int:
     return CHECKPOINT * ((r - 1) // CHECKPOINT)
 
 
+def _start_values(
+    kap: F32, start: NDArray[np.int64] | None, saved: F32 | None, name: str
+) -> tuple[NDArray[np.int64], F32]:
+    """``kap (B, L, M)`` (−inf where infeasible) -> ``(start rows (B,), the forward values to go on
+    from (B, M))``: a row's κ at point 0, or the values kept at its resume row (``saved``)."""
+    B = kap.shape[0]
+    starts = np.zeros(B, dtype=np.int64) if start is None else np.asarray(start, dtype=np.int64)
+    if np.any(np.diff(starts) < 0):
+        raise ValueError(f"{name}: start rows must be ascending")
+    V = kap[:, 0].copy()
+    for b in np.flatnonzero(starts > 0).tolist():
+        assert saved is not None
+        V[b] = saved[b, starts[b] // CHECKPOINT - 1]
+    return starts, V
+
+
 def viterbi_sum(
     kappa: F32,
     masks: MASK,
@@ -317,14 +339,8 @@ def viterbi_sum(
     kap = np.where(np.isnan(kappa), NEG, kappa).astype(np.float32)
     if floor is not None:
         kap[kap < np.float32(floor)] = NEG
-    starts = np.zeros(B, dtype=np.int64) if start is None else np.asarray(start, dtype=np.int64)
-    if np.any(np.diff(starts) < 0):
-        raise ValueError("viterbi_sum: start rows must be ascending")
+    starts, V = _start_values(kap, start, saved, "viterbi_sum")
     back = np.zeros((B, L, M), dtype=np.int8) if back is None else back
-    V = kap[:, 0].copy()
-    for b in np.flatnonzero(starts > 0).tolist():
-        assert saved is not None
-        V[b] = saved[b, starts[b] // CHECKPOINT - 1]
     if reach is not None:
         fresh = starts == 0
         reach[fresh, 0] = V[fresh] > NEG
@@ -387,13 +403,7 @@ def bottleneck(
     idx = _window_index(M, D)
     zero = np.zeros(K, dtype=np.float32)
     kap = np.where(np.isnan(kappa), NEG, kappa).astype(np.float32)
-    starts = np.zeros(B, dtype=np.int64) if start is None else np.asarray(start, dtype=np.int64)
-    if np.any(np.diff(starts) < 0):
-        raise ValueError("bottleneck: start rows must be ascending")
-    W = kap[:, 0].copy()
-    for b in np.flatnonzero(starts > 0).tolist():
-        assert saved is not None
-        W[b] = saved[b, starts[b] // CHECKPOINT - 1]
+    starts, W = _start_values(kap, start, saved, "bottleneck")
     chunk = _chunk(B, M, K)
     ext = np.empty((B, M + 2 * D), dtype=np.float32)
     first = int(starts.min(initial=0)) + 1 if B else 1
@@ -506,6 +516,19 @@ def solve_kept(
         if r >= 1:
             start[i] = _start_row(r)
             usable[i] = fw
+    def kept(
+        kappa: F32, values: F32, value: float, back_rows: NDArray[np.int8] | None = None,
+        path: NDArray[np.int64] | None = None, reach_rows: NDArray[np.bool_] | None = None,
+    ) -> Forward:
+        """The ``Forward`` of a job just solved (``back_rows``, ``path``, ``reach_rows``: sum only)."""
+        return Forward(
+            feasible=_feasible_bits(kappa, floor), saved=values.copy(),
+            back=None if back_rows is None else back_rows.copy(), value=value,
+            path=None if path is None else path.copy(),
+            reach=None if reach_rows is None else np.packbits(reach_rows, axis=1),
+            D=D, penalty=penalty, objective=objective, floor=floor,
+        )
+
     todo = np.flatnonzero(start >= 0)
     bucket = np.floor(np.log2(np.maximum(lengths, 1))).astype(int)
     for bk in np.unique(bucket[todo]).tolist():
@@ -524,7 +547,7 @@ def solve_kept(
             Mk[row, : k.shape[0]] = m
         st = start[members]
         saving = any(wants[i] and exact[i] for i in members) or bool(st.any())
-        saved = np.zeros((B, max(0, -(-Lmax // CHECKPOINT) - 1), M), dtype=np.float32) if saving else None
+        saved = np.zeros((B, _checkpoints(Lmax), M), dtype=np.float32) if saving else None
         for row, i in enumerate(members):
             fw = usable[i]
             if fw is not None and saved is not None:
@@ -536,12 +559,7 @@ def solve_kept(
                 L = int(lengths[i])
                 fw = None
                 if wants[i] and exact[i] and saved is not None:
-                    fw = Forward(
-                        feasible=_feasible_bits(jobs[i][0], floor),
-                        saved=saved[row, : max(0, -(-L // CHECKPOINT) - 1)].copy(),
-                        back=None, value=float(vals[row]), path=None, reach=None,
-                        D=D, penalty=penalty, objective=objective, floor=floor,
-                    )
+                    fw = kept(jobs[i][0], saved[row, : _checkpoints(L)], float(vals[row]))
                 out[i] = ((float(vals[row]), None, None), fw, L - int(st[row]))
             continue
         reach = np.zeros(K.shape, dtype=bool)
@@ -561,13 +579,7 @@ def solve_kept(
             sol = (float(vals[row]), paths[row, :L].copy(), reach[row, :L].copy())
             fw = None
             if wants[i] and exact[i] and saved is not None:
-                fw = Forward(
-                    feasible=_feasible_bits(jobs[i][0], floor),
-                    saved=saved[row, : max(0, -(-L // CHECKPOINT) - 1)].copy(),
-                    back=back[row, :L].copy(), value=sol[0], path=sol[1].copy(),
-                    reach=np.packbits(sol[2], axis=1),
-                    D=D, penalty=penalty, objective=objective, floor=floor,
-                )
+                fw = kept(jobs[i][0], saved[row, : _checkpoints(L)], sol[0], back[row, :L], sol[1], sol[2])
             out[i] = (sol, fw, L - int(st[row]))
     return out
 
