@@ -266,7 +266,7 @@ def check_paths(
     todo = memo.serve(q, first, count, todo, s, caps, (out_c, out_at, out_p, out_o, samples))
     if todo.size == 0:
         return SweepClearance(out_c, out_at, out_p, out_o, samples, np.ones(K, dtype=bool))
-    rows = np.concatenate([np.arange(first[k], first[k] + count[k]) for k in todo.tolist()])
+    rows = _path_rows(first, count, todo)
     # at the samples, only the capsules the whole path's bound leaves open (the others stay clear)
     open_caps = bound <= 0.5 * s  # (K, caps)
     C, O = capsule_table(model, q[rows], caps, max(CAPSULE_RESOLVE, s), open_caps[owner[rows]])
@@ -291,6 +291,12 @@ def check_paths(
         out_o[k] = obst[i]
     memo.add(q, first, count, todo, s, (out_c, out_at, out_p, out_o, samples))
     return SweepClearance(out_c, out_at, out_p, out_o, samples, np.ones(K, dtype=bool))
+
+
+def _path_rows(first: NDArray[np.int64], count: NDArray[np.int64], ks: NDArray[np.intp]) -> NDArray[np.int64]:
+    """The sample rows of the paths ``ks``, path after path (path k: ``first[k] … first[k] +
+    count[k] − 1``)."""
+    return np.concatenate([np.arange(first[k], first[k] + count[k]) for k in ks.tolist()])
 
 
 _Results = tuple[Array, Array, NDArray[np.int16], NDArray[np.int16], NDArray[np.int64]]
@@ -334,8 +340,7 @@ class _PathMemo:
         if hit.size == 0:
             return todo
         ks = todo[hit]
-        rows = np.concatenate([np.arange(first[k], first[k] + count[k]) for k in ks.tolist()])
-        diff = np.abs(q[rows] - np.concatenate(kept))  # (rows, 6)
+        diff = np.abs(q[_path_rows(first, count, ks)] - np.concatenate(kept))  # (rows, 6)
         starts = np.r_[0, np.cumsum(count[ks])[:-1]].astype(np.intp)
         worst = np.maximum.reduceat(diff, starts, axis=0)  # (hits, 6) per axis, the largest difference
         ok = worst.max(axis=1) <= PATH_TOLERANCE
@@ -525,11 +530,11 @@ def pose_table(model: CollisionModel, q: Array, exact_below: float) -> tuple[Arr
     out_o = np.empty((n, K), dtype=np.int16)
     with memo.lock:
         table = memo.tables.get(exact_below)
-        usable = table is not None and table.C.shape[1] == K
-        at = table.find(key) if table is not None and usable else np.full(n, -1, dtype=np.int64)
-        hit = np.flatnonzero(at >= 0)
-        if hit.size:
-            assert table is not None
+        if table is None or table.C.shape[1] != K:
+            at = np.full(n, -1, dtype=np.int64)
+        else:
+            at = table.find(key)
+            hit = np.flatnonzero(at >= 0)
             out_c[hit], out_o[hit] = table.C[at[hit]], table.O[at[hit]]
     miss = np.flatnonzero(at < 0)
     if miss.size == 0:
