@@ -577,6 +577,26 @@ def _poses(problem: Problem, pts: I64, g: I64, br: I64) -> F64:
     return np.asarray(q8[br, :, np.arange(pts.size), 0])
 
 
+def _collides(problem: Problem, model: CollisionModel, pts: I64, g: I64, br: I64) -> NDArray[np.bool_]:
+    """``(P,)`` whether the poses at CL points ``pts``, γ indices ``g``, branches ``br`` collide, as
+    ``find`` checks a plan's poses (clearance at most ``ROOM``)."""
+    return _pose_clearance(model, _poses(problem, pts, g, br)) <= ROOM
+
+
+def _feasible_at(store: CandidateStore, pts: I64, g: I64, br: I64) -> NDArray[np.bool_]:
+    """``(P,)`` whether the candidates (``pts``, ``g``, ``br``) are otherwise feasible."""
+    return store.reasons_at(pts)[br, np.arange(pts.size), g] == Reason.FEASIBLE
+
+
+def _joined(found: list[tuple[I64, I64, I64]]) -> tuple[I64, I64, I64]:
+    """The ``(points, γ indices, branches)`` of several steps, one after the other."""
+    if not found:
+        empty = np.zeros(0, dtype=np.int64)
+        return empty, empty, empty
+    p, g, b = (np.concatenate(x).astype(np.int64) for x in zip(*found, strict=True))
+    return p, g, b
+
+
 def _walk(
     problem: Problem, store: CandidateStore, model: CollisionModel, pts: I64, gam: I64, br: I64
 ) -> tuple[I64, I64, I64]:
@@ -592,18 +612,15 @@ def _walk(
     for _ in range(WALK):
         ok = np.flatnonzero((j >= 0) & (j < N))
         ok = ok[~np.isin(j[ok], pts)]  # not into a point whose own choice is marked
-        ok = ok[store.reasons_at(j[ok])[b[ok], np.arange(ok.size), g[ok]] == Reason.FEASIBLE]
+        ok = ok[_feasible_at(store, j[ok], g[ok], b[ok])]
         if ok.size == 0:
             break
         j, g, b, step = j[ok], g[ok], b[ok], step[ok]
-        hit = np.flatnonzero(_pose_clearance(model, _poses(problem, j, g, b)) <= ROOM)
+        hit = np.flatnonzero(_collides(problem, model, j, g, b))
         j, g, b, step = j[hit], g[hit], b[hit], step[hit]
         out.append((j, g, b))
         j = j + step
-    if not out:
-        empty = np.zeros(0, dtype=np.int64)
-        return empty, empty, empty
-    return tuple(np.concatenate(x).astype(np.int64) for x in zip(*out, strict=True))  # type: ignore[return-value]
+    return _joined(out)
 
 
 def _edges(
@@ -627,16 +644,13 @@ def _edges(
         for _ in range(EDGE):
             if j.size == 0:
                 break
-            hit = np.flatnonzero(_pose_clearance(model, _poses(problem, j, g, b)) <= ROOM)
+            hit = np.flatnonzero(_collides(problem, model, j, g, b))
             j, g, b = j[hit], g[hit], b[hit]
             out.append((j, g, b))
             g = (g + side) % M
-            ok = np.flatnonzero(store.reasons_at(j)[b, np.arange(j.size), g] == Reason.FEASIBLE)
+            ok = np.flatnonzero(_feasible_at(store, j, g, b))
             j, g, b = j[ok], g[ok], b[ok]
-    if not out:
-        empty = np.zeros(0, dtype=np.int64)
-        return empty, empty, empty
-    return tuple(np.concatenate(x).astype(np.int64) for x in zip(*out, strict=True))  # type: ignore[return-value]
+    return _joined(out)
 
 
 def _next_choices(problem: Problem, store: CandidateStore, model: CollisionModel, pts: I64, br: I64) -> Found:
@@ -651,7 +665,7 @@ def _next_choices(problem: Problem, store: CandidateStore, model: CollisionModel
     if pts.size == 0:
         return Found(empty, empty, empty, np.zeros(0, dtype=bool), empty, np.zeros((0, 6)))
     g = np.nanargmax(kap, axis=1).astype(np.int64)
-    hit = _pose_clearance(model, _poses(problem, pts, g, br)) <= ROOM
+    hit = _collides(problem, model, pts, g, br)
     k = int(hit.sum())
     return Found(pts[hit], g[hit], br[hit], np.zeros(k, dtype=bool), np.full(k, -1, dtype=np.int64),
                  np.full((k, 6), np.nan))
