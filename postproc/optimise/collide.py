@@ -508,12 +508,7 @@ def mark(
     # computed at other samples) say about it: the plan's check found it colliding. The marks are
     # written once at the end (one ``forbid`` per point): the queries below look only at γ values
     # outside those already checked here, and skip the choices themselves
-    cells: list[tuple[I64, I64, I64]] = [(pts, br, gam)]
-    if len(model.groups["branch"]) == 0:
-        # every capsule placed alike for a pose and its wrist twin (the arm's capsules are flip
-        # invariant): the twin collides too, and the twins stay equal for the programme, which then
-        # solves one of them (on the 20k bench 30 % fewer rows of programme in the later rounds)
-        cells.append((pts, br ^ 1, gam))
+    cells = _with_twins(model, pts, br, gam)
     order = np.argsort(pts, kind="stable")
     pts, gam, br = pts[order], gam[order], br[order]
     _, first = np.unique(pts, return_index=True)
@@ -555,9 +550,9 @@ def mark(
     if edges and depth == 0:
         e_pts, e_gam, e_br = _edges(problem, store, model, pts, gam, br)
         if e_pts.size:
-            twin = [(e_pts, e_br ^ 1, e_gam)] if len(model.groups["branch"]) == 0 else []
-            _forbid_cells(st, M, *(np.concatenate(x) for x in zip((e_pts, e_br, e_gam), *twin, strict=True)))
-            colliding += e_pts.size * (1 + len(twin))
+            e_cells = _with_twins(model, e_pts, e_br, e_gam)
+            _forbid_cells(st, M, *(np.concatenate(x) for x in zip(*e_cells, strict=True)))
+            colliding += e_pts.size * len(e_cells)
     if depth < PREDICT:
         nxt = _next_choices(problem, store, model, pts, br)
         if len(nxt):
@@ -575,6 +570,17 @@ def _poses(problem: Problem, pts: I64, g: I64, br: I64) -> F64:
     cs = problem.cos_sin[:, g[:, None]]  # (3, P, 1)
     q8, _ = kernel.ik_block(problem.kp, np.ascontiguousarray(np.einsum("pkc,cpw->kpw", coeffs, cs)))
     return np.asarray(q8[br, :, np.arange(pts.size), 0])
+
+
+def _with_twins(model: CollisionModel, pts: I64, br: I64, gam: I64) -> list[tuple[I64, I64, I64]]:
+    """The colliding cells ``(points, branches, γ indices)`` and, where every capsule is placed
+    alike for a pose and its wrist twin (the arm's capsules are flip invariant), the twins' too:
+    the twin collides as well, and the twins stay equal for the programme, which then solves one
+    of them (on the 20k bench 30 % fewer rows of programme in the later rounds)."""
+    cells = [(pts, br, gam)]
+    if len(model.groups["branch"]) == 0:
+        cells.append((pts, br ^ 1, gam))
+    return cells
 
 
 def _collides(problem: Problem, model: CollisionModel, pts: I64, g: I64, br: I64) -> NDArray[np.bool_]:
