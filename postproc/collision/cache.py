@@ -8,12 +8,20 @@ touch the part, so a larger one is only more careful against the fixture and the
 
 Preparing builds the meshes' distance fields (seconds for a large mesh), so the model is kept for
 as long as the cell object lives (a small cache keyed by the cell's identity and the cutter).
+
+``prepare_soon(cell, toolpath)`` starts that preparation on a thread of its own and returns at once
+(the search calls it first thing, so that the fields are built or read while the candidates are
+evaluated, which leaves part of a second core idle); the next ``model_for`` of the same key waits
+for it and gets its model, or its error raised there as if it had prepared the model itself. Only
+one preparation of a key runs at a time: a ``model_for`` that comes first prepares, a later one
+waits for it.
 """
 
 from __future__ import annotations
 
 import threading
 import weakref
+from concurrent.futures import Future
 from typing import Any
 
 from postproc.collision.model import CollisionModel, prepare
@@ -22,6 +30,8 @@ from postproc.robot.model import Cell
 _LOCK = threading.Lock()
 _CACHE: dict[tuple[int, tuple[float, float] | None], tuple[weakref.ref[Cell], CollisionModel]] = {}
 _KEEP = 4  # models kept (cells of one run; the tests build many)
+#: preparations under way, by key (the cell held by a weak reference: a dropped cell's entry goes)
+_PENDING: dict[tuple[int, tuple[float, float] | None], tuple[weakref.ref[Cell], Future[CollisionModel]]] = {}
 
 
 def cutter_of(toolpath: Any) -> tuple[float, float] | None:
@@ -53,20 +63,63 @@ def enabled(cell: Cell) -> bool:
 
 
 def model_for(cell: Cell, toolpath: Any = None) -> CollisionModel | None:
-    """The prepared model of ``cell`` with the cutter of ``toolpath`` (None: no collision check)."""
+    """The prepared model of ``cell`` with the cutter of ``toolpath`` (None: no collision check);
+    waits for a preparation of it under way (``prepare_soon``) and raises its error."""
     if not enabled(cell):
         return None
-    cutter = cutter_of(toolpath) if toolpath is not None else None
-    key = (id(cell), cutter)
+    key = (id(cell), cutter_of(toolpath) if toolpath is not None else None)
+    model, job, own = _claim(cell, key)
+    if model is not None:
+        return model
+    if own:
+        _run(cell, key, job)
+    return job.result()
+
+
+def prepare_soon(cell: Cell, toolpath: Any = None) -> None:
+    """Start preparing the model ``model_for(cell, toolpath)`` will return on a daemon thread (a
+    run that stops early does not wait for it), unless it is kept or under way already; nothing
+    without a collision check."""
+    if not enabled(cell):
+        return
+    key = (id(cell), cutter_of(toolpath) if toolpath is not None else None)
+    model, job, own = _claim(cell, key)
+    if model is None and own:
+        threading.Thread(target=_run, args=(cell, key, job), name="postproc-collision-prepare", daemon=True).start()
+
+
+def _claim(
+    cell: Cell, key: tuple[int, tuple[float, float] | None]
+) -> tuple[CollisionModel | None, Future[CollisionModel], bool]:
+    """``(the kept model or None, the preparation of key, True when the caller is to run it)``."""
     with _LOCK:
         hit = _CACHE.get(key)
         if hit is not None and hit[0]() is cell:
-            return hit[1]
-    model = prepare(cell, cutter)
+            return hit[1], Future(), False
+        for k in [k for k, (ref, _) in _PENDING.items() if ref() is None]:
+            del _PENDING[k]
+        pending = _PENDING.get(key)
+        if pending is not None and pending[0]() is cell:
+            return None, pending[1], False
+        job: Future[CollisionModel] = Future()
+        _PENDING[key] = (weakref.ref(cell), job)
+        return None, job, True
+
+
+def _run(cell: Cell, key: tuple[int, tuple[float, float] | None], job: Future[CollisionModel]) -> None:
+    """Prepare the model of ``key`` into ``job`` and keep it (an error goes into ``job``)."""
+    try:
+        model = prepare(cell, key[1])
+    except BaseException as exc:  # raised again by ``job.result()`` in every waiting caller
+        with _LOCK:
+            _PENDING.pop(key, None)
+        job.set_exception(exc)
+        return
     with _LOCK:
         for k in [k for k, (ref, _) in _CACHE.items() if ref() is None]:
             del _CACHE[k]
         while len(_CACHE) >= _KEEP:
             del _CACHE[next(iter(_CACHE))]
         _CACHE[key] = (weakref.ref(cell), model)
-    return model
+        _PENDING.pop(key, None)
+    job.set_result(model)

@@ -28,7 +28,8 @@ enumeration of every γ sequence.
 
 Threads: ``THREADS`` (the package's one setting, ``postproc.threads``: ``POSTPROC_THREADS``, default
 min(2, usable CPUs)) workers evaluate blocks of points, solve segments and baselines; numpy releases
-the GIL in its loops.  On a machine already busy ``POSTPROC_THREADS=1`` is faster.  The result does
+the GIL in its loops.  With more than one, the collision model is prepared on a thread of its own
+from the start (``collision.cache.prepare_soon``): the evaluation leaves part of a core idle.  On a machine already busy ``POSTPROC_THREADS=1`` is faster.  The result does
 not depend on the thread count (tested).
 
 Joint-step time (ours where the spec is silent, docs/method.md §5.3): ``Δt = max(|Δp| / feed,
@@ -42,6 +43,7 @@ import os
 from collections.abc import Callable
 
 from postproc.cl.toolpath import ToolPath
+from postproc.collision import cache
 from postproc.optimise import assemble, collide, evaluate, safe
 from postproc.optimise.choose import PENALTY as PENALTY  # re-exported
 from postproc.optimise.plan import Plan
@@ -89,6 +91,8 @@ def optimise(
     ``ResourceError`` when the run would need more memory than its budget (``memory_limit``).
     """
     timings = Timings()
+    if THREADS > 1:  # the collision model (its distance fields) prepared while the candidates are evaluated
+        cache.prepare_soon(cell, toolpath)
     problem = build_problem(
         toolpath,
         cell,
