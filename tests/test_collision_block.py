@@ -148,3 +148,43 @@ def test_filling_between_contacts_marks_all_the_query_marks_and_the_rest_only_be
         assert any(near_point[p, (m - d) % M] for d in range(1, S)), (p, m)
         assert any(near_point[p, (m + d) % M] for d in range(1, S)), (p, m)
     assert evaluated[1] < evaluated[0]
+
+
+@pytest.mark.filterwarnings("ignore:.*not verified:postproc.errors.PostprocWarning")
+def test_stopping_the_halving_at_every_other_gamma_marks_more_only_at_the_values_it_skips(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """``check_block(..., finest=2)`` (the search's marking) halves γ down to every other value only:
+    it answers within the room everything the query down to single steps answers so; each further
+    answer is a γ value of the skipped level (odd on the grid), which the bounds of its two
+    neighbours left undecided: not proven clear (its clearance at or below the room), a few per
+    cent of the answers at most; and it evaluates fewer capsules."""
+    from postproc.collision import block
+
+    cell = _cell("kr500_r2800_2", tmp_path)
+    model = prepare(cell, coarse_band=0.6)
+    q, check = _block(cell, 10, 360, seed=4)
+    room, near = 0.004, 0.008
+    evaluated: list[int] = []
+    pair_bounds = block._pair_bounds
+
+    def counted(*args: object, **kw: object) -> object:
+        mask = args[5] if len(args) > 5 else kw.get("mask")
+        evaluated[-1] += int(np.sum(mask))  # type: ignore[call-overload]
+        return pair_bounds(*args, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(block, "_pair_bounds", counted)
+    hits, clear = [], []
+    for finest in (1, 2):
+        evaluated.append(0)
+        res = check_block(model, q, check, exact_below=room, decide=True, near_below=near, finest=finest)
+        hits.append((res.clearance <= room) & check)
+        clear.append(res.clearance)
+    exact, coarse = hits
+    assert 0.05 < exact[check].mean() < 0.95, "a real mix"
+    assert not np.any(exact & ~coarse), "every candidate the query answers within the room is"
+    extra = coarse & ~exact
+    assert 0 < extra.sum() <= 0.03 * coarse.sum()
+    assert np.all(np.argwhere(extra)[:, 2] % 2 == 1), "only the skipped level's values"
+    assert np.all(clear[1][extra] <= room)
+    assert evaluated[1] < evaluated[0]

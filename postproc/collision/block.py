@@ -78,6 +78,7 @@ def _coherent(
     decide: bool = False,
     near_below: float | None = None,
     fill: bool = False,
+    finest: int = 1,
 ) -> tuple[Array, NDArray[np.int16], NDArray[np.int16]]:
     """A group of capsules over rows of the γ grid: ``q (G, M, 6)`` the joint values that place
     them, ``need (G, M)`` which to answer. The capsules are placed everywhere (cheap); every
@@ -89,7 +90,9 @@ def _coherent(
     candidate is evaluated only for the capsules its bounds do not already clear. ``fill``
     (deciding): a candidate whose two neighbours at the current stride are both answered in contact
     is answered in contact too, neither bounded nor refined (its clearance the smaller of theirs,
-    not a bound; ``check_block``). -> per (g, m): clearance, part, obstacle."""
+    not a bound; ``check_block``). ``finest`` (deciding): the halving stops at this stride; what
+    is still undecided then keeps its bounds (its clearance a lower bound at or below
+    ``exact_below``: not proven clear). -> per (g, m): clearance, part, obstacle."""
     G, M = need.shape
     K = len(caps)
     # an upper bound at or below the threshold decides too (``decide``, or 0 deciding collision)
@@ -188,7 +191,8 @@ def _coherent(
         evaluate(np.flatnonzero(pending & (mi % STRIDE == 0)))
         pending &= ~done
     stride = STRIDE
-    while stride > 1 and pending.any():
+    last = max(1, finest) if decide else 1
+    while stride >= last and pending.any():
         p = np.flatnonzero(pending)
         j0 = (mi[p] // stride) * stride
         ends = (where[gi[p], j0], where[gi[p], (j0 + stride) % M])
@@ -198,6 +202,8 @@ def _coherent(
         for nb_ in ends:
             bound_from(p, nb_)
         settle(p)
+        if stride == last:  # (last > 1) the rest stays undecided: not proven clear
+            break
         stride //= 2
         evaluate(np.flatnonzero(pending & (mi % stride == 0)))  # halfway between: stride / 2
         pending &= ~done
@@ -219,6 +225,7 @@ def check_block(
     decide: bool = False,
     near_below: float | None = None,
     fill: bool = False,
+    finest: int = 1,
 ) -> Clearance:
     """The optimiser's block: ``q (8, 6, P, M)`` controller values of the 8 IK branches at P points ×
     M γ (a periodic grid over [−π, π); branch order ``kinematics.BRANCH_LABELS``: branches 2a and
@@ -244,7 +251,15 @@ def check_block(
     colliding intervals: their inner γ values cost nothing). That answers at or below it everything
     that the query without ``fill`` answers so, and more: a clear gap narrower than the stride
     between two contacts, or a candidate whose bounds from the two would have cleared it, is taken
-    for contact (its clearance then is its neighbours' smaller one, not a bound of its own)."""
+    for contact (its clearance then is its neighbours' smaller one, not a bound of its own).
+
+    ``finest`` (deciding, a power of two up to ``STRIDE``): γ is halved down to this stride only;
+    a candidate that its two neighbours' bounds at that stride leave undecided (neither clear of
+    ``exact_below`` nor within ``near_below``) is answered with those bounds, at or below
+    ``exact_below``: not proven clear, unevaluated. Such candidates lie near an object (each
+    neighbour within ``exact_below`` of it plus how far the capsules move to it); with
+    ``finest = 2`` they are the odd γ values next to the edges of the colliding intervals, and
+    next to objects the capsules pass close by."""
     nb, _, P, M = q.shape
     chk = np.asarray(check, dtype=bool) & np.isfinite(q).all(axis=1)
     shape = (nb, P, M)
@@ -264,7 +279,7 @@ def check_block(
     pm_any: NDArray[np.bool_] = np.asarray(chk.any(axis=0))  # (P, M)
     first = np.argmax(chk, axis=0)  # (P, M) a branch that is checked there
     q_pm = np.take_along_axis(qq, first[None, :, :, None], axis=0)[0]  # (P, M, 6)
-    c, p_, o = _coherent(model, groups["flange"], q_pm, pm_any, exact_below, decide, near_below, fill)
+    c, p_, o = _coherent(model, groups["flange"], q_pm, pm_any, exact_below, decide, near_below, fill, finest)
     flange = (c[pi, mi], p_[pi, mi], o[pi, mi])
     # the tool axis is the same for every γ of a point
     axis: tuple[Array, NDArray[np.int16], NDArray[np.int16]] | None = None
@@ -286,7 +301,7 @@ def check_block(
     arm_need = rest.reshape(nb // 2, 2, P, M).any(axis=1)  # (4, P, M)
     c, p_, o = _coherent(
         model, groups["arm"], q_arm.reshape(-1, M, 6), arm_need.reshape(-1, M), exact_below, decide,
-        near_below, fill,
+        near_below, fill, finest,
     )
     rows = (bi // 2) * P + pi
     items.append((c[rows, mi], p_[rows, mi], o[rows, mi]))
@@ -296,7 +311,7 @@ def check_block(
     if len(groups["branch"]):
         qb = qq.reshape(-1, M, 6)
         c, p_, o = _coherent(
-            model, groups["branch"], qb, rest.reshape(-1, M), exact_below, decide, near_below, fill
+            model, groups["branch"], qb, rest.reshape(-1, M), exact_below, decide, near_below, fill, finest
         )
         rows = bi * P + pi
         items.append((c[rows, mi], p_[rows, mi], o[rows, mi]))

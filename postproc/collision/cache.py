@@ -85,7 +85,8 @@ def prepare_soon(cell: Cell, toolpath: Any = None) -> None:
     key = (id(cell), cutter_of(toolpath) if toolpath is not None else None)
     model, job, own = _claim(cell, key)
     if model is None and own:
-        threading.Thread(target=_run, args=(cell, key, job), name="postproc-collision-prepare", daemon=True).start()
+        worker = threading.Thread(target=_run, args=(cell, key, job), name="postproc-collision", daemon=True)
+        worker.start()
 
 
 def _claim(

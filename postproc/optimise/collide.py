@@ -111,6 +111,12 @@ SCREEN = 0.01
 #: again); on the 20k bench's marking 30 % fewer capsule evaluations (55 % with the bounds from
 #: any bounded neighbour, ``block._coherent``)
 FILL = True
+#: the marking's block queries halve γ down to this stride only (``check_block(finest=...)``):
+#: a γ value between two that their bounds leave undecided (near an object, most often next to
+#: the edge of a colliding interval) is marked without a check of its own, like ``FILL``'s (on the
+#: 20k bench 8 % more candidates marked, 16 % fewer capsule evaluations in the marking, one
+#: round fewer, κ −0.08 %)
+FINEST = 2
 #: from a colliding choice, the same γ and branch at up to this many CL points before and after it
 #: are checked as the plan's poses are (``_walk``) while they collide, and marked with their
 #: intervals: the next programme would otherwise move along the path at that γ into them, one
@@ -717,7 +723,8 @@ def _check_rows(
         check = (reason == Reason.FEASIBLE) & asked[:, :, None]
         if skip is not None:
             check[skip[0][lo:hi], np.arange(hi - lo), skip[1][lo:hi]] = False
-        res = check_block(model, q, check, exact_below=ROOM, decide=True, near_below=NEAR, fill=FILL)
+        res = check_block(model, q, check, exact_below=ROOM, decide=True, near_below=NEAR, fill=FILL,
+                          finest=FINEST)
         col = (res.clearance <= ROOM) & check
         return int(check.sum()), hi, col, res.part[col], res.obstacle[col]
 

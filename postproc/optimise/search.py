@@ -29,8 +29,9 @@ enumeration of every γ sequence.
 Threads: ``THREADS`` (the package's one setting, ``postproc.threads``: ``POSTPROC_THREADS``, default
 min(2, usable CPUs)) workers evaluate blocks of points, solve segments and baselines; numpy releases
 the GIL in its loops.  With more than one, the collision model is prepared on a thread of its own
-from the start (``collision.cache.prepare_soon``): the evaluation leaves part of a core idle.  On a machine already busy ``POSTPROC_THREADS=1`` is faster.  The result does
-not depend on the thread count (tested).
+from the start (``collision.cache.prepare_soon``): the evaluation leaves part of a core idle.  On
+a machine already busy ``POSTPROC_THREADS=1`` is faster.  The result does not depend on the thread
+count (tested).
 
 Joint-step time (ours where the spec is silent, docs/method.md §5.3): ``Δt = max(|Δp| / feed,
 Δφ / ω_ori)`` with Δφ the tool-axis turn and ``ω_ori = problem.ORIENTATION_SPEED``, so that a pure
