@@ -351,3 +351,30 @@ def test_the_marking_solves_the_ik_of_the_asked_arm_alone_with_the_same_values(f
     np.testing.assert_array_equal(got[sel], want[sel])
     assert np.isfinite(want[sel]).mean() > 0.5
     assert np.isnan(got[~sel]).all()
+
+
+def test_the_report_figures_computed_beside_the_last_stage_are_those_computed_after_it(free):
+    """``objects_soon`` (the search starts the report's per-object clearances while the last stage
+    runs, with two threads) gives the figures ``summary`` computes on its own, and only for the
+    poses it was started on."""
+    from postproc.optimise import collide
+
+    cell0, plan0 = free
+    mid = len(plan0) // 2
+    cell = _with(make_cell(), _bracket_box(cell0, plan0.q[mid]))
+    plan = optimise(long_path(), cell)
+    avoided = collide.Avoidance(enabled=True, rounds=1)
+    alone = collide.summary(plan, avoided)
+    soon = collide.objects_soon(plan, avoided)
+    assert soon is not None
+    assert collide.summary(plan, avoided, soon) == alone
+    assert alone["objects"][0]["min_clearance_mm"] > 0
+    from concurrent.futures import Future
+
+    given: Future[list[dict[str, object]]] = Future()
+    given.set_result([{"object": "given"}])
+    started = collide.Objects(q=plan.q, job=given)
+    assert collide.summary(plan, avoided, started)["objects"] == [{"object": "given"}]
+    other = dataclasses.replace(plan, q=plan.q.copy())  # other poses: the figures are computed anew
+    assert collide.summary(other, avoided, started)["objects"] == alone["objects"]
+    assert collide.objects_soon(plan, collide.Avoidance(enabled=False)) is None

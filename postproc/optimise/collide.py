@@ -39,9 +39,10 @@ its twin), not every colliding candidate: the other cells were never checked.
 from __future__ import annotations
 
 import dataclasses
+import threading
 import time
 from collections import Counter
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -813,15 +814,38 @@ def _warnings(points: set[int], moves: int) -> list[str]:
     ]
 
 
-def summary(plan: Plan, avoidance: Avoidance) -> dict[str, Any]:
+def summary(plan: Plan, avoidance: Avoidance, objects: Objects | None = None) -> dict[str, Any]:
     """The report's figures (``Plan.collision``): per object the smallest clearance at the plan's
     poses (mm; resolved below ``EXACT_BELOW``, else a lower bound), where (CL point, line, robot
-    part), and what the lazy passes found. Empty without obstacles."""
+    part), and what the lazy passes found. Empty without obstacles. ``objects``: the per-object
+    figures under way (``objects_soon``), used when they are of this plan's poses."""
     if not avoidance.enabled:
         return {}
     model = cache.model_for(plan.cell, plan.toolpath)
     if model is None:
         return {}
+    if objects is not None and objects.q is plan.q:
+        per_object = objects.job.result()
+    else:
+        per_object = _objects(model, plan)
+    return {
+        "objects": per_object,
+        "colliding_candidates": avoidance.colliding,
+        "checked_candidates": avoidance.checked,
+        "points_avoided": avoidance.points,
+        "moves_avoided": avoidance.moves,
+        "rounds": avoidance.rounds,
+        "by_pair": {f"{p} / {o}": n for (p, o), n in sorted(avoidance.pairs.items(), key=lambda x: -x[1])},
+        "seconds": round(avoidance.seconds, 3),
+        "motion_min_clearance_mm": plan.motion.get("min_collision_clearance_mm"),
+        "motion_min_clearance_at": plan.motion.get("min_collision_clearance_at"),
+        "map": "collisions found by the search's checks near the plan (its branch and wrist twin); "
+        "other candidates unchecked",
+    }
+
+
+def _objects(model: CollisionModel, plan: Plan) -> list[dict[str, Any]]:
+    """Per object of the model: the smallest clearance at the plan's poses and where."""
     objects = []
     q = np.asarray(plan.q, dtype=float)
     # the plan's poses were resolved capsule by capsule in the rounds (their tables are kept): their
@@ -843,29 +867,44 @@ def summary(plan: Plan, avoidance: Avoidance) -> dict[str, Any]:
         )
     for o, name in zip(objects, model.env.names, strict=True):
         o["object"] = name
-    return {
-        "objects": objects,
-        "colliding_candidates": avoidance.colliding,
-        "checked_candidates": avoidance.checked,
-        "points_avoided": avoidance.points,
-        "moves_avoided": avoidance.moves,
-        "rounds": avoidance.rounds,
-        "by_pair": {f"{p} / {o}": n for (p, o), n in sorted(avoidance.pairs.items(), key=lambda x: -x[1])},
-        "seconds": round(avoidance.seconds, 3),
-        "motion_min_clearance_mm": plan.motion.get("min_collision_clearance_mm"),
-        "motion_min_clearance_at": plan.motion.get("min_collision_clearance_at"),
-        "map": "collisions found by the search's checks near the plan (its branch and wrist twin); "
-        "other candidates unchecked",
-    }
+    return objects
 
 
-def with_summary(plan: Plan, avoidance: Avoidance) -> Plan:
-    """``plan`` with ``collision = summary(plan, avoidance)`` and the lazy passes' time in its
-    ``stage_seconds`` (the plan itself unchanged; without obstacles ``plan`` as it is)."""
+@dataclass(frozen=True)
+class Objects:
+    """The report's per-object figures of the poses ``q`` being computed on a thread of their own
+    (``objects_soon``): ``job.result()`` gives them (or raises their error)."""
+
+    q: Any
+    job: Future[list[dict[str, Any]]]
+
+
+def objects_soon(plan: Plan, avoidance: Avoidance) -> Objects | None:
+    """Start the report's per-object figures of ``plan``'s poses on a daemon thread (the safe-motion
+    stage's last part, which does not change the poses, runs meanwhile: its motion check leaves a
+    core idle) -> their ``Objects`` for ``with_summary``; None without obstacles."""
+    model = cache.model_for(plan.cell, plan.toolpath) if avoidance.enabled else None
+    if model is None:
+        return None
+    job: Future[list[dict[str, Any]]] = Future()
+
+    def run() -> None:
+        try:
+            job.set_result(_objects(model, plan))
+        except BaseException as exc:  # raised again by ``job.result()`` in ``summary``
+            job.set_exception(exc)
+
+    threading.Thread(target=run, name="postproc-collision-report", daemon=True).start()
+    return Objects(q=plan.q, job=job)
+
+
+def with_summary(plan: Plan, avoidance: Avoidance, objects: Objects | None = None) -> Plan:
+    """``plan`` with ``collision = summary(plan, avoidance, objects)`` and the lazy passes' time in
+    its ``stage_seconds`` (the plan itself unchanged; without obstacles ``plan`` as it is)."""
     if not avoidance.enabled:
         return plan
     t0 = time.perf_counter()
-    info = summary(plan, avoidance)
+    info = summary(plan, avoidance, objects)
     seconds = dict(plan.stage_seconds)
     seconds["collide"] = seconds.get("collide", 0.0) + time.perf_counter() - t0
     return dataclasses.replace(

@@ -115,5 +115,7 @@ def optimise(
         problem, store, timings=timings, progress=progress, solved=solved, summaries=summaries
     )
     solved.clear()  # the programmes' results (paths, reachable γ) are not held through the last stage
+    # the report's per-object clearances need only the poses, which the last stage keeps
+    objects = collide.objects_soon(motion.plan, avoided) if THREADS > 1 else None
     plan = safe.finish(problem, store, motion, timings=timings, progress=progress, summaries=summaries)
-    return collide.with_summary(plan, avoided)
+    return collide.with_summary(plan, avoided, objects)
