@@ -123,15 +123,7 @@ def test_filling_between_contacts_marks_all_the_query_marks_and_the_rest_only_be
     model = prepare(cell, coarse_band=0.6)
     q, check = _block(cell, 10, 360, seed=4)  # the search's 1° grid
     room, near = 0.004, 0.008
-    evaluated: list[int] = []
-    pair_bounds = block._pair_bounds
-
-    def counted(*args: object, **kw: object) -> object:
-        mask = args[5] if len(args) > 5 else kw.get("mask")
-        evaluated[-1] += int(np.sum(mask))  # type: ignore[call-overload]
-        return pair_bounds(*args, **kw)  # type: ignore[arg-type]
-
-    monkeypatch.setattr(block, "_pair_bounds", counted)
+    evaluated = _count_evaluations(monkeypatch)
     hits = []
     for fill in (False, True):
         evaluated.append(0)
@@ -159,21 +151,12 @@ def test_stopping_the_halving_at_every_other_gamma_marks_more_only_at_the_values
     answer is a γ value of the skipped level (odd on the grid), which the bounds of its two
     neighbours left undecided: not proven clear (its clearance at or below the room), a few per
     cent of the answers at most; and it evaluates fewer capsules."""
-    from postproc.collision import block
 
     cell = _cell("kr500_r2800_2", tmp_path)
     model = prepare(cell, coarse_band=0.6)
     q, check = _block(cell, 10, 360, seed=4)
     room, near = 0.004, 0.008
-    evaluated: list[int] = []
-    pair_bounds = block._pair_bounds
-
-    def counted(*args: object, **kw: object) -> object:
-        mask = args[5] if len(args) > 5 else kw.get("mask")
-        evaluated[-1] += int(np.sum(mask))  # type: ignore[call-overload]
-        return pair_bounds(*args, **kw)  # type: ignore[arg-type]
-
-    monkeypatch.setattr(block, "_pair_bounds", counted)
+    evaluated = _count_evaluations(monkeypatch)
     hits, clear = [], []
     for finest in (1, 2):
         evaluated.append(0)
@@ -188,3 +171,20 @@ def test_stopping_the_halving_at_every_other_gamma_marks_more_only_at_the_values
     assert np.all(np.argwhere(extra)[:, 2] % 2 == 1), "only the skipped level's values"
     assert np.all(clear[1][extra] <= room)
     assert evaluated[1] < evaluated[0]
+
+
+def _count_evaluations(monkeypatch: pytest.MonkeyPatch) -> list[int]:
+    """The capsule evaluations of the block queries, counted into the list's last item (the caller
+    appends a 0 before each query)."""
+    from postproc.collision import block
+
+    evaluated: list[int] = []
+    pair_bounds = block._pair_bounds
+
+    def counted(*args: object, **kw: object) -> object:
+        mask = args[5] if len(args) > 5 else kw.get("mask")
+        evaluated[-1] += int(np.sum(mask))  # type: ignore[call-overload]
+        return pair_bounds(*args, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(block, "_pair_bounds", counted)
+    return evaluated
