@@ -28,10 +28,11 @@ from postproc.collision.model import CollisionModel, prepare
 from postproc.robot.model import Cell
 
 _LOCK = threading.Lock()
-_CACHE: dict[tuple[int, tuple[float, float] | None], tuple[weakref.ref[Cell], CollisionModel]] = {}
+Key = tuple[int, tuple[float, float] | None]  # the cell's identity and the cutter (``_key``)
+_CACHE: dict[Key, tuple[weakref.ref[Cell], CollisionModel]] = {}
 _KEEP = 4  # models kept (cells of one run; the tests build many)
 #: preparations under way, by key (the cell held by a weak reference: a dropped cell's entry goes)
-_PENDING: dict[tuple[int, tuple[float, float] | None], tuple[weakref.ref[Cell], Future[CollisionModel]]] = {}
+_PENDING: dict[Key, tuple[weakref.ref[Cell], Future[CollisionModel]]] = {}
 
 
 def cutter_of(toolpath: Any) -> tuple[float, float] | None:
@@ -67,10 +68,8 @@ def model_for(cell: Cell, toolpath: Any = None) -> CollisionModel | None:
     waits for a preparation of it under way (``prepare_soon``) and raises its error."""
     if not enabled(cell):
         return None
-    key = (id(cell), cutter_of(toolpath) if toolpath is not None else None)
-    model, job, own = _claim(cell, key)
-    if model is not None:
-        return model
+    key = _key(cell, toolpath)
+    job, own = _claim(cell, key)
     if own:
         _run(cell, key, job)
     return job.result()
@@ -82,32 +81,35 @@ def prepare_soon(cell: Cell, toolpath: Any = None) -> None:
     without a collision check."""
     if not enabled(cell):
         return
-    key = (id(cell), cutter_of(toolpath) if toolpath is not None else None)
-    model, job, own = _claim(cell, key)
-    if model is None and own:
-        worker = threading.Thread(target=_run, args=(cell, key, job), name="postproc-collision", daemon=True)
-        worker.start()
+    key = _key(cell, toolpath)
+    job, own = _claim(cell, key)
+    if own:
+        threading.Thread(target=_run, args=(cell, key, job), name="postproc-collision", daemon=True).start()
 
 
-def _claim(
-    cell: Cell, key: tuple[int, tuple[float, float] | None]
-) -> tuple[CollisionModel | None, Future[CollisionModel], bool]:
-    """``(the kept model or None, the preparation of key, True when the caller is to run it)``."""
+def _key(cell: Cell, toolpath: Any) -> Key:
+    return (id(cell), cutter_of(toolpath) if toolpath is not None else None)
+
+
+def _claim(cell: Cell, key: Key) -> tuple[Future[CollisionModel], bool]:
+    """``(the preparation of key: done when the model is kept, True when the caller is to run
+    it)``."""
     with _LOCK:
+        job: Future[CollisionModel] = Future()
         hit = _CACHE.get(key)
         if hit is not None and hit[0]() is cell:
-            return hit[1], Future(), False
+            job.set_result(hit[1])
+            return job, False
         for k in [k for k, (ref, _) in _PENDING.items() if ref() is None]:
             del _PENDING[k]
         pending = _PENDING.get(key)
         if pending is not None and pending[0]() is cell:
-            return None, pending[1], False
-        job: Future[CollisionModel] = Future()
+            return pending[1], False
         _PENDING[key] = (weakref.ref(cell), job)
-        return None, job, True
+        return job, True
 
 
-def _run(cell: Cell, key: tuple[int, tuple[float, float] | None], job: Future[CollisionModel]) -> None:
+def _run(cell: Cell, key: Key, job: Future[CollisionModel]) -> None:
     """Prepare the model of ``key`` into ``job`` and keep it (an error goes into ``job``)."""
     try:
         model = prepare(cell, key[1])
