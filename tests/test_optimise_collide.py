@@ -378,3 +378,23 @@ def test_the_report_figures_computed_beside_the_last_stage_are_those_computed_af
     other = dataclasses.replace(plan, q=plan.q.copy())  # other poses: the figures are computed anew
     assert collide.summary(other, avoided, started)["objects"] == alone["objects"]
     assert collide.objects_soon(plan, collide.Avoidance(enabled=False)) is None
+
+
+def test_the_motion_check_sweeps_the_linear_moves_beside_the_rest_with_the_same_result(free, monkeypatch):
+    """With two threads the motion checker sweeps the linear moves against the objects on a worker
+    of its own: the same clearances, and the same violations in the same order, as inline."""
+    from postproc.motion import check as C
+
+    cell0, plan0 = free
+    mid = len(plan0) // 2
+    cell = _with(make_cell(), _bracket_box(cell0, plan0.q[mid]))
+    plan = dataclasses.replace(plan0, cell=cell)  # the free plan runs its bracket through the box
+    results = []
+    for threads in ("1", "2"):
+        monkeypatch.setenv("POSTPROC_THREADS", threads)
+        results.append(C.check(plan))
+    inline, beside = results
+    assert any("collides" in v for v in inline.violations)
+    assert beside.violations == inline.violations
+    assert beside.reasons == inline.reasons
+    np.testing.assert_array_equal(beside.collision, inline.collision)

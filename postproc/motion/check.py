@@ -26,6 +26,8 @@ says what fails; a run refuses the program (``UnsafeMotionError``) when it is no
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -43,6 +45,7 @@ from postproc.motion.timing import lin_duration
 from postproc.optimise.plan import Plan
 from postproc.robot import kinematics
 from postproc.robot.model import Cell, Robot
+from postproc.threads import configured_threads
 
 F64 = NDArray[np.float64]
 I64 = NDArray[np.int64]
@@ -388,7 +391,27 @@ def check(
     before the CL motions ``befores`` if given (the result's table holds those and their
     neighbours only: ``moves_around``; its other rows get NaN figures). ``collisions``:
     also sweep every checked move against the cell's objects (``postproc.collision``; a no-op for
-    a cell without obstacles)."""
+    a cell without obstacles). With more than one thread the linear moves' sweeps run on a
+    worker of their own beside the rest of the check (the same result)."""
+    side = None
+    if collisions and cache.enabled(plan.cell) and configured_threads() > 1:
+        side = ThreadPoolExecutor(max_workers=1, thread_name_prefix="postproc-check")
+    try:
+        return _check(plan, keepout, added_only, befores, collisions, side)
+    finally:
+        if side is not None:
+            side.shutdown(wait=True)
+
+
+def _check(
+    plan: Plan,
+    keepout: K.KeepOut | None,
+    added_only: bool,
+    befores: set[int] | None,
+    collisions: bool,
+    side: ThreadPoolExecutor | None,
+) -> MotionCheck:
+    """``check`` with the worker ``side`` for the sweeps (None: inline)."""
     cell = plan.cell
     robot = cell.robot
     spec = cell.clearance
@@ -415,10 +438,26 @@ def check(
     issues: dict[str, list[tuple[int, str]]] = {}
 
     reasons: dict[int, str] = {}
+    # what the checks find, in the order they find it; the linear moves' sweeps against the objects
+    # run on ``side`` beside the rest, their findings taken in their place when all is done: the
+    # same figures and messages in the same order
+    found: list[tuple[str, int, str] | Future[list[tuple[str, int, str]]]] = []
 
     def flag(kind: str, k: int, text: str) -> None:
-        issues.setdefault(kind, []).append((k, f"{describe(mv, k, plan)}: {text}"))
-        reasons.setdefault(k, text)
+        found.append((kind, k, text))
+
+    def beside(fn: Callable[..., None], *args: Any) -> None:
+        """``fn(*args, flag)`` on the side worker (inline without one)."""
+        if side is None:
+            fn(*args, flag)
+            return
+
+        def run() -> list[tuple[str, int, str]]:
+            mine: list[tuple[str, int, str]] = []
+            fn(*args, lambda kind, k, text: mine.append((kind, k, text)))
+            return mine
+
+        found.append(side.submit(run))
 
     total = 0
     # -- linear moves -----------------------------------------------------------------------------
@@ -461,7 +500,7 @@ def check(
                  f"(tolerance {tolerance[k] * 1000:.3f} mm)")
         q_lin, bad_lin, carry = _check_lin_axes(plan, mv, part, smp, T, flag, carry)
         if model is not None:
-            _collide_lin(model, mv, part, smp, q_lin, bad_lin, collision, flag)
+            beside(_collide_lin, model, mv, part, smp, q_lin, bad_lin, collision)
     # -- added linear moves at the clear height: their body must stay out of the keep-out volume -----
     body, radii = K.body_points(cell.flange_T_tcp, spec)
     wTb: F64 = np.asarray(np.linalg.inv(cell.base_T_wobj), dtype=float)
@@ -535,6 +574,10 @@ def check(
         for i in np.flatnonzero(end.clearance <= 0).tolist():
             flag("collision", int(unknown[i]), "the joint move's target collides: "
                  f"{_pair(model, int(end.part[i]), int(end.obstacle[i]))}")
+    for item in found:  # (each sweep's result waited for in turn)
+        for kind, k, text in item.result() if isinstance(item, Future) else (item,):
+            issues.setdefault(kind, []).append((k, f"{describe(mv, k, plan)}: {text}"))
+            reasons.setdefault(k, text)
     for kind in ("deviation", "keepout", "collision", "arrival", "reach", "limits", "singularity", "speed",
                  "size"):
         items = issues.get(kind, [])
