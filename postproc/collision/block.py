@@ -81,10 +81,11 @@ def _coherent(
     finest: int = 1,
 ) -> tuple[Array, NDArray[np.int16], NDArray[np.int16]]:
     """A group of capsules over rows of the γ grid: ``q (G, M, 6)`` the joint values that place
-    them, ``need (G, M)`` which to answer. The capsules are placed everywhere (cheap); every
-    ``STRIDE``-th γ is evaluated; the others take the bounds of their two neighbours at that stride
-    (evaluated, or bounded in turn from others: any bound of a pose is one), worsened by how far
-    each capsule's ends moved from there (a rigid capsule's points move no farther than its ends).
+    them, ``need (G, M)`` which to answer. The capsules are placed where a candidate is first
+    evaluated or bounded; every ``STRIDE``-th γ is evaluated; the others take the bounds of their
+    two neighbours at that stride (evaluated, or bounded in turn from others: any bound of a pose is
+    one), worsened by how far each capsule's ends moved from there (a rigid capsule's points move no
+    farther than its ends).
     Those that this leaves undecided (neither clear by ``exact_below`` nor certainly in contact) are
     evaluated halfway, the rest bounded again at half the stride, and so on down to single steps; a
     candidate is evaluated only for the capsules its bounds do not already clear. ``fill``
@@ -107,7 +108,18 @@ def _coherent(
     n = gi.size
     where = np.full((G, M), -1, dtype=np.int64)
     where[gi, mi] = np.arange(n)
-    A, B = capsule_ends(model, q[gi, mi], caps)  # (n, K, 3)
+    # the capsules are placed where a candidate is first evaluated or bounded (``place``): those
+    # ``fill`` answers never are (the same ends: each row's placement depends on its pose alone)
+    A = np.empty((n, K, 3))
+    B = np.empty((n, K, 3))
+    placed = np.zeros(n, dtype=bool)
+
+    def place(idx: NDArray[np.intp]) -> None:
+        new = np.unique(idx[~placed[idx]])
+        if new.size:
+            A[new], B[new] = capsule_ends(model, q[gi[new], mi[new]], caps)
+            placed[new] = True
+
     lo = np.full((n, K), -np.inf)
     hi = np.full((n, K), np.inf)
     ob = np.full((n, K), -1, np.int16)
@@ -119,6 +131,7 @@ def _coherent(
     def evaluate(idx: NDArray[np.intp]) -> None:
         if idx.size == 0:
             return
+        place(idx)
         mask = lo[idx] < exact_below  # capsules already clear by their bounds are not evaluated
         e_lo, e_hi, e_ob, e_oh = _pair_bounds(
             model, A.take(idx, axis=0), B.take(idx, axis=0), caps, exact_below, mask, decide
@@ -139,6 +152,8 @@ def _coherent(
         if ok.size == 0:
             return
         r_, n_ = p[ok], nb[ok]
+        place(r_)
+        place(n_)
         d = np.sqrt(np.maximum(_sq_dist(A, r_, n_), _sq_dist(B, r_, n_)))
         lo_r, lo_n = lo.take(r_, axis=0), lo.take(n_, axis=0)
         cand = lo_n - d
