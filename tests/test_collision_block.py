@@ -150,7 +150,8 @@ def test_stopping_the_halving_at_every_other_gamma_marks_more_only_at_the_values
     it answers within the room everything the query down to single steps answers so; each further
     answer is a γ value of the skipped level (odd on the grid), which the bounds of its two
     neighbours left undecided: not proven clear (its clearance at or below the room), a few per
-    cent of the answers at most; and it evaluates fewer capsules."""
+    cent of the answers at most; every answer names its robot part and object; and it evaluates
+    fewer capsules."""
 
     cell = _cell("kr500_r2800_2", tmp_path)
     model = prepare(cell, coarse_band=0.6)
@@ -164,6 +165,7 @@ def test_stopping_the_halving_at_every_other_gamma_marks_more_only_at_the_values
         hits.append((res.clearance <= room) & check)
         clear.append(res.clearance)
     exact, coarse = hits
+    assert np.all(res.obstacle[coarse] >= 0) and np.all(res.part[coarse] >= 0), "each names what it is near"
     assert 0.05 < exact[check].mean() < 0.95, "a real mix"
     assert not np.any(exact & ~coarse), "every candidate the query answers within the room is"
     extra = coarse & ~exact

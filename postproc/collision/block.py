@@ -217,7 +217,12 @@ def _coherent(
         for nb_ in ends:
             bound_from(p, nb_)
         settle(p)
-        if stride == last:  # (last > 1) the rest stays undecided: not proven clear
+        if stride == last:  # (last > 1) the rest stays undecided, not proven clear, named by the
+            # bound its neighbours gave it; one whose smallest bound names no object (a bound of the
+            # broad phase, or none) is evaluated, so that every answer names what it is near
+            rest = np.flatnonzero(pending)
+            unnamed = ob[rest, np.argmin(lo[rest], axis=1)] < 0
+            evaluate(rest[unnamed])
             break
         stride //= 2
         evaluate(np.flatnonzero(pending & (mi % stride == 0)))  # halfway between: stride / 2

@@ -115,8 +115,8 @@ FILL = True
 #: the marking's block queries halve γ down to this stride only (``check_block(finest=...)``):
 #: a γ value between two that their bounds leave undecided (near an object, most often next to
 #: the edge of a colliding interval) is marked without a check of its own, like ``FILL``'s (on the
-#: 20k bench 8 % more candidates marked, 16 % fewer capsule evaluations in the marking, one
-#: round fewer, κ −0.08 %)
+#: 20k bench 7 % more candidates marked, 15 % fewer capsule evaluations in the marking, one
+#: round fewer, κ −0.07 %)
 FINEST = 2
 #: from a colliding choice, the same γ and branch at up to this many CL points before and after it
 #: are checked as the plan's poses are (``_walk``) while they collide, and marked with their
