@@ -398,3 +398,28 @@ def test_the_motion_check_sweeps_the_linear_moves_beside_the_rest_with_the_same_
     assert beside.violations == inline.violations
     assert beside.reasons == inline.reasons
     np.testing.assert_array_equal(beside.collision, inline.collision)
+
+
+def test_the_plan_and_its_collision_figures_do_not_depend_on_the_thread_count(free, monkeypatch):
+    """With one thread nothing runs beside the stages; with two the model is prepared beside the
+    evaluation, and the report's and the motion checker's collision work beside the last stage:
+    the same plan, the same figures."""
+    from postproc.optimise import search
+
+    cell0, plan0 = free
+    mid = len(plan0) // 2
+    plans = []
+    for threads in (1, 2):
+        monkeypatch.setenv("POSTPROC_THREADS", str(threads))
+        monkeypatch.setattr(search, "THREADS", threads)
+        cell = _with(make_cell(), _bracket_box(cell0, plan0.q[mid]))  # a new cell: its model prepared anew
+        plans.append(optimise(long_path(), cell))
+    one, two = plans
+    np.testing.assert_array_equal(one.gamma, two.gamma)
+    np.testing.assert_array_equal(one.q, two.q)
+    assert one.collision["rounds"] >= 1
+    drop = ("seconds",)
+    assert {k: v for k, v in one.collision.items() if k not in drop} == {
+        k: v for k, v in two.collision.items() if k not in drop
+    }
+    assert one.motion["violations"] == two.motion["violations"] == 0
