@@ -153,7 +153,7 @@ def _coherent(
             return
         r_, n_ = p[ok], nb[ok]
         place(r_)
-        place(n_)
+        place(n_)  # a neighbour across the end of a row (``% M``) may not be placed yet
         d = np.sqrt(np.maximum(_sq_dist(A, r_, n_), _sq_dist(B, r_, n_)))
         lo_r, lo_n = lo.take(r_, axis=0), lo.take(n_, axis=0)
         cand = lo_n - d
@@ -207,7 +207,7 @@ def _coherent(
         pending &= ~done
     stride = STRIDE
     last = max(1, finest) if decide else 1
-    while stride >= last and pending.any():
+    while stride > 1 and pending.any():
         p = np.flatnonzero(pending)
         j0 = (mi[p] // stride) * stride
         ends = (where[gi[p], j0], where[gi[p], (j0 + stride) % M])
