@@ -875,7 +875,7 @@ class Objects:
     """The report's per-object figures of the poses ``q`` being computed on a thread of their own
     (``objects_soon``): ``job.result()`` gives them (or raises their error)."""
 
-    q: Any
+    q: F64
     job: Future[list[dict[str, Any]]]
 
 
