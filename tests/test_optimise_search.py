@@ -604,3 +604,40 @@ def test_a_summary_is_used_only_while_the_store_is_unchanged_on_its_points(monke
     small = summary.Summaries(store, max_bytes=0)  # no room: nothing kept
     small.add(lo2, hi2, store.version(), got)
     assert small.get(lo2, hi2, b) is None and small.nbytes() == 0
+
+
+def test_segments_that_come_back_are_not_solved_again_while_their_results_fit(monkeypatch):
+    """``choose`` keeps the results of the segments a call does not solve (``AWAY_BYTES``): the
+    collision rounds end on segments merged through small reorientations, and the safe-motion
+    stage starts again from every reconfiguration point. A segment that comes back is not solved
+    again, with the same choice; beyond the budget it is."""
+    from postproc.optimise import choose, dp, evaluate
+    from postproc.optimise.problem import Timings, build_problem
+
+    problem = build_problem(wavy_path(n=90, rapid_every=30), make_cell())
+    store = evaluate.evaluate(problem, Timings())
+    every = problem.segments(sorted(problem.candidates.tolist()))
+    merged = problem.segments([])
+    assert len(every) == 3 and merged == [(0, 90)]
+    solves: list[int] = []
+    solve_kept = dp.solve_kept
+
+    def counted(data, *args, **kwargs):
+        solves.append(len(data))
+        return solve_kept(data, *args, **kwargs)
+
+    monkeypatch.setattr(dp, "solve_kept", counted)
+    solved: choose.Solved = {}
+    first = choose.choose(problem, store, every, solved)
+    choose.choose(problem, store, merged, solved)
+    before = len(solves)
+    again = choose.choose(problem, store, every, solved)
+    assert len(solves) == before, "nothing solved again"
+    np.testing.assert_array_equal(first.branch, again.branch)
+    for key, path in first.paths.items():
+        np.testing.assert_array_equal(path, again.paths[key])
+    monkeypatch.setattr(choose, "AWAY_BYTES", 0)
+    choose.choose(problem, store, merged, solved)  # the three segments' results dropped
+    before = len(solves)
+    choose.choose(problem, store, every, solved)
+    assert sum(solves[before:]) >= 3, "solved again"

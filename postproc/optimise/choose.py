@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -41,6 +41,9 @@ SOLVE_CELLS = 1 << 23
 #: it a segment is solved from its start as without. The 20k-point bench keeps 10.5 MiB at most
 #: (its 40 segments of 501 points, one programme each at M = 360: 274 kB each)
 KEEP_BYTES = 64 << 20
+#: bytes of the results of segments that a ``choose`` call does not solve, kept for a later call
+#: that solves them again (the 20k-point bench: about 1 MiB)
+AWAY_BYTES = 64 << 20
 
 
 #: a programme's kept forward state and the store's ``mask_edits`` when it was solved
@@ -69,6 +72,17 @@ def stale(solved: Solved, key: tuple[int, int, int]) -> None:
 
 def _is_stale(res: Result | None) -> bool:
     return res is not None and bool(np.isnan(res[0]))
+
+
+def _result_bytes(results: Iterable[Result]) -> int:
+    """Bytes held by ``results`` (their paths, packed reach and forward states; an array that
+    twins share counted once)."""
+    seen: dict[int, int] = {}
+    for res in results:
+        for x in (res[1], res[2], None if res[3] is None else res[3][0]):
+            if x is not None:
+                seen[id(x)] = int(x.nbytes)
+    return sum(seen.values())
 
 
 def _kept_bytes(solved: Solved) -> int:
@@ -170,11 +184,15 @@ def choose(
     reaches: dict[tuple[int, int], NDArray[np.uint8]] = {}
 
     memo: Solved = {} if solved is None else solved
-    # results of segments that are not among these any more (the rounds only merge segments:
-    # those never come back) are dropped, so that the packed reach kept does not grow with them
+    # results of segments that are not among these are kept while they fit in ``AWAY_BYTES``:
+    # they may come back (``collide.avoid`` ends on the segments its rounds merged, and the
+    # safe-motion stage starts again from every reconfiguration point); beyond it they are
+    # dropped, so that the packed reach kept does not grow with the rounds
     current = set(segs)
-    for key in [key for key in memo if (key[0], key[1]) not in current]:
-        del memo[key]
+    away = [key for key in memo if (key[0], key[1]) not in current]
+    if _result_bytes(memo[key] for key in away) > AWAY_BYTES:
+        for key in away:
+            del memo[key]
     if summaries is not None:
         summaries.keep_only(current)
     edits = st.mask_edits
