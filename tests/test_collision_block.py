@@ -175,6 +175,54 @@ def test_stopping_the_halving_at_every_other_gamma_marks_more_only_at_the_values
     assert evaluated[1] < evaluated[0]
 
 
+@pytest.mark.filterwarnings("ignore:.*not verified:postproc.errors.PostprocWarning")
+def test_bounding_the_flange_along_gamma_by_its_chord_answers_as_placing_it_and_places_fewer(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Given the γ of its columns, the search's marking bounds the flange's capsules along γ by the
+    chord each moves turning about the tool axis, not by placing both poses: the same answers and
+    clearances (up to the chord's slack), with fewer poses placed. The chord is what the capsules'
+    ends placed through the kinematics move, never less."""
+    from postproc.collision import block, query
+
+    cell = _cell("kr500_r2800_2", tmp_path)
+    model = prepare(cell, coarse_band=0.6)
+    P, M = 10, 360
+    q, check = _block(cell, P, M, seed=4)
+    gamma = np.broadcast_to(-np.pi + 2 * np.pi * np.arange(M) / M, (P, M))
+    placed: list[int] = []
+    ends = query.capsule_ends
+
+    def counted(model_: object, qq: np.ndarray, caps: object) -> object:
+        placed[-1] += qq.shape[0]
+        return ends(model_, qq, caps)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(block, "capsule_ends", counted)
+    out = []
+    for g in (None, gamma):
+        placed.append(0)
+        out.append(check_block(model, q, check, exact_below=0.004, decide=True, near_below=0.008, fill=True,
+                               finest=2, gamma=g))
+    plain, turned = out
+    assert 0.05 < plain.collides[check].mean() < 0.95, "a real mix"
+    assert np.array_equal(plain.clearance <= 0.004, turned.clearance <= 0.004)
+    assert np.allclose(plain.clearance[check], turned.clearance[check], rtol=0, atol=1e-8)
+    assert placed[1] < placed[0]
+    # the chord bounds how far the flange's capsule ends move between neighbouring γ of a point
+    fl = model.groups["flange"]
+    rho = block._turn_radius(model, fl)
+    qq = np.moveaxis(q, 1, -1)[0]  # (P, M, 6) branch 0
+    ok = np.isfinite(qq).all(axis=-1)
+    for step in (1, 2, 8):
+        both = ok & np.roll(ok, -step, axis=1)
+        A0, B0 = ends(model, qq[both], fl)
+        A1, B1 = ends(model, np.roll(qq, -step, axis=1)[both], fl)
+        moved = np.maximum(np.linalg.norm(A1 - A0, axis=-1), np.linalg.norm(B1 - B0, axis=-1))
+        chord = 2 * rho * np.sin(step * np.pi / M)
+        assert np.all(moved <= chord + block.CHORD_SLACK)
+        assert np.all(moved >= chord - 1e-9), "and it is tight"
+
+
 def _count_evaluations(monkeypatch: pytest.MonkeyPatch) -> list[int]:
     """The capsule evaluations of the block queries, counted into the list's last item (the caller
     appends a 0 before each query)."""

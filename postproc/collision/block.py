@@ -4,7 +4,8 @@
 is evaluated only as often as it can differ (``postproc.collision.model``: the base once, the tool
 axis once per point, the flange once per (point, γ), the arm once per arm solution), and along γ
 only every ``STRIDE``-th value in full: the values between take their evaluated neighbours' bounds,
-worsened by how far each capsule moved (``_coherent``), and are evaluated only where that decides
+worsened by how far each capsule moved (``_coherent``; the flange's capsules, which turn about the
+tool axis with γ, by their chord, without placing them), and are evaluated only where that decides
 nothing. The clearances are lower bounds as in ``postproc.collision.query``; with the default
 ``exact_below = 0`` only the decision (collision or not) is resolved, which is what the search
 needs for a reason code.
@@ -15,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from postproc.collision.model import Capsules, CollisionModel
+from postproc.collision.model import TCP, Capsules, CollisionModel
 from postproc.collision.query import (
     FAR,
     Clearance,
@@ -28,6 +29,10 @@ from postproc.collision.query import (
 Array = NDArray[np.float64]
 STRIDE = 8  # check_block evaluates every STRIDE-th γ in full and bounds the others from them
 ROW_STRIDE = 4  # ... of every ROW_STRIDE-th row first (consecutive CL points), the rows between from them
+#: m added to the chord a capsule fixed to the tool moves along γ (``_coherent``'s ``turn``): the
+#: poses are placed through the inverse and forward kinematics, each within about 1e-12 m of the
+#: turn about the tool axis
+CHORD_SLACK = 1e-9
 
 
 def _pair_bounds(
@@ -79,6 +84,7 @@ def _coherent(
     near_below: float | None = None,
     fill: bool = False,
     finest: int = 1,
+    turn: tuple[Array, Array] | None = None,
 ) -> tuple[Array, NDArray[np.int16], NDArray[np.int16]]:
     """A group of capsules over rows of the γ grid: ``q (G, M, 6)`` the joint values that place
     them, ``need (G, M)`` which to answer. The capsules are placed where a candidate is first
@@ -93,7 +99,11 @@ def _coherent(
     is answered in contact too, neither bounded nor refined (its clearance the smaller of theirs,
     not a bound; ``check_block``). ``finest`` (deciding): the halving stops at this stride; what
     is still undecided then keeps its bounds (its clearance a lower bound at or below
-    ``exact_below``: not proven clear). -> per (g, m): clearance, part, obstacle."""
+    ``exact_below``: not proven clear). ``turn = (ρ (K,) m, γ (G, M) rad)``
+    (capsules fixed to the tool, ``_turn_radius``, and the γ of each pose): between two poses of a
+    row a capsule turns about the tool axis by their Δγ, so its points move by the chord ``2 ρ
+    sin(|Δγ| / 2)``, ρ its ends' largest distance from the axis: the bounds along a row take that
+    (with ``CHORD_SLACK``) and need neither pose placed. -> per (g, m): clearance, part, obstacle."""
     G, M = need.shape
     K = len(caps)
     # an upper bound at or below the threshold decides too (``decide``, or 0 deciding collision)
@@ -143,18 +153,25 @@ def _coherent(
         done[idx] = True
         touch[idx] = ~(lo[idx].min(axis=1) >= exact_below)
 
-    def bound_from(p: NDArray[np.intp], nb: NDArray[np.int64]) -> None:
+    def bound_from(p: NDArray[np.intp], nb: NDArray[np.int64], along: bool = False) -> None:
         """Bounds of the candidates ``p`` from the bounds of ``nb`` (−1: none; evaluated, or bounded
         in turn: any valid bound will do, not those ``fill`` gave), moved by how far each capsule's
-        ends are apart between the two poses (valid for any two poses)."""
+        ends are apart between the two poses (valid for any two poses); ``along`` (with ``turn``):
+        ``nb`` lies on the row of ``p``, and the capsules move by their chord."""
         ok = np.flatnonzero(nb >= 0)
         ok = ok[valid[nb[ok]]]
         if ok.size == 0:
             return
         r_, n_ = p[ok], nb[ok]
-        place(r_)
-        place(n_)  # a neighbour across the end of a row (``% M``) may not be placed yet
-        d = np.sqrt(np.maximum(_sq_dist(A, r_, n_), _sq_dist(B, r_, n_)))
+        if along and turn is not None:
+            rho, gam = turn
+            dg = gam[gi[r_], mi[r_]] - gam[gi[n_], mi[n_]]
+            turned = np.abs(np.remainder(dg + np.pi, 2 * np.pi) - np.pi)  # |Δγ| in [0, π]
+            d = (2.0 * np.sin(0.5 * turned))[:, None] * rho[None, :] + CHORD_SLACK
+        else:
+            place(r_)
+            place(n_)  # a neighbour across the end of a row (``% M``) may not be placed yet
+            d = np.sqrt(np.maximum(_sq_dist(A, r_, n_), _sq_dist(B, r_, n_)))
         lo_r, lo_n = lo.take(r_, axis=0), lo.take(n_, axis=0)
         cand = lo_n - d
         better = cand > lo_r
@@ -215,7 +232,7 @@ def _coherent(
             keep = ~fill_between(p, *ends)
             p, ends = p[keep], (ends[0][keep], ends[1][keep])
         for nb_ in ends:
-            bound_from(p, nb_)
+            bound_from(p, nb_, along=True)
         settle(p)
         if stride == last:  # (last > 1) the rest stays undecided, not proven clear, named by the
             # bound its neighbours gave it; one whose smallest bound names no object (a bound of the
@@ -237,6 +254,18 @@ def _coherent(
     return clear, part, obst
 
 
+def _turn_radius(model: CollisionModel, caps: Capsules) -> Array:
+    """``(K,)`` m: the largest distance of each capsule's ends from the tool axis (the tcp frame's
+    z axis), for capsules fixed to the flange or the tcp (the ``flange`` group)."""
+    a, b = caps.a.copy(), caps.b.copy()
+    on_flange = caps.frame != TCP  # in the flange frame: to the tcp frame
+    if on_flange.any():
+        tcp_T_flange = np.linalg.inv(model.flange_T_tcp)
+        a[on_flange] = a[on_flange] @ tcp_T_flange[:3, :3].T + tcp_T_flange[:3, 3]
+        b[on_flange] = b[on_flange] @ tcp_T_flange[:3, :3].T + tcp_T_flange[:3, 3]
+    return np.asarray(np.maximum(np.hypot(a[:, 0], a[:, 1]), np.hypot(b[:, 0], b[:, 1])))
+
+
 def check_block(
     model: CollisionModel,
     q: Array,
@@ -246,6 +275,7 @@ def check_block(
     near_below: float | None = None,
     fill: bool = False,
     finest: int = 1,
+    gamma: Array | None = None,
 ) -> Clearance:
     """The optimiser's block: ``q (8, 6, P, M)`` controller values of the 8 IK branches at P points ×
     M γ (a periodic grid over [−π, π); branch order ``kinematics.BRANCH_LABELS``: branches 2a and
@@ -279,7 +309,11 @@ def check_block(
     ``exact_below``: not proven clear, unevaluated. Such candidates lie near an object (each
     neighbour within ``exact_below`` of it plus how far the capsules move to it); with
     ``finest = 2`` they are the odd γ values next to the edges of the colliding intervals, and
-    next to objects the capsules pass close by."""
+    next to objects the capsules pass close by.
+
+    ``gamma (P, M)`` rad, the γ of each column (optional): the flange's capsules, which turn about
+    the tool axis with γ, are then bounded along a row by the chord each moves (``_coherent``'s
+    ``turn``) instead of by placing both poses; the same bounds, up to ``CHORD_SLACK``."""
     nb, _, P, M = q.shape
     chk = np.asarray(check, dtype=bool) & np.isfinite(q).all(axis=1)
     shape = (nb, P, M)
@@ -299,7 +333,11 @@ def check_block(
     pm_any: NDArray[np.bool_] = np.asarray(chk.any(axis=0))  # (P, M)
     first = np.argmax(chk, axis=0)  # (P, M) a branch that is checked there
     q_pm = np.take_along_axis(qq, first[None, :, :, None], axis=0)[0]  # (P, M, 6)
-    c, p_, o = _coherent(model, groups["flange"], q_pm, pm_any, exact_below, decide, near_below, fill, finest)
+    fl = groups["flange"]
+    c, p_, o = _coherent(
+        model, fl, q_pm, pm_any, exact_below, decide, near_below, fill, finest,
+        turn=None if gamma is None else (_turn_radius(model, fl), np.asarray(gamma, dtype=float)),
+    )
     flange = (c[pi, mi], p_[pi, mi], o[pi, mi])
     # the tool axis is the same for every γ of a point
     axis: tuple[Array, NDArray[np.int16], NDArray[np.int16]] | None = None

@@ -725,7 +725,7 @@ def _check_rows(
         if skip is not None:
             check[skip[0][lo:hi], np.arange(hi - lo), skip[1][lo:hi]] = False
         res = check_block(model, q, check, exact_below=ROOM, decide=True, near_below=NEAR, fill=FILL,
-                          finest=FINEST)
+                          finest=FINEST, gamma=problem.grid[cc])
         col = (res.clearance <= ROOM) & check
         return int(check.sum()), hi, col, res.part[col], res.obstacle[col]
 
