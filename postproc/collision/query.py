@@ -101,15 +101,17 @@ def _field_bound(
     own = owner[left]
     interval = np.minimum(lb[left], lb[left + 1]) - 0.5 * step[own]
     hot = np.flatnonzero(interval < threshold[own])
-    sub = COARSE + 1  # fine samples per interval: spacing <= h
-    t = np.linspace(0.0, 1.0, sub)
+    sub = COARSE + 1  # fine samples per interval, its ends included: spacing <= h
+    t = np.linspace(0.0, 1.0, sub)[1:-1]  # the ends are the coarse samples, already looked up
     p0, p1 = pts[left[hot]], pts[left[hot] + 1]
     dp = p1 - p0
-    fine = np.empty((sub, hot.size, 3))  # sample-major: each coordinate's loop runs over the intervals
+    fine = np.empty((sub - 2, hot.size, 3))  # sample-major: each coordinate's loop runs over the intervals
     for k in range(3):
         fine[:, :, k] = p0[None, :, k] + t[:, None] * dp[None, :, k]
-    flb, fub = f.bounds(fine)  # (sub, hot)
-    interval[hot] = np.maximum(interval[hot], flb.min(axis=0) - 0.5 * step[own[hot]] / (sub - 1))
+    flb, fub = f.bounds(fine)  # (sub - 2, hot)
+    at_ends = np.minimum(lb[left[hot]], lb[left[hot] + 1])
+    worst = np.minimum(flb.min(axis=0), at_ends)
+    interval[hot] = np.maximum(interval[hot], worst - 0.5 * step[own[hot]] / (sub - 1))
     refined = np.full(n, np.inf)
     np.minimum.at(refined, own, interval)
     np.minimum.at(upper, own[hot], fub.min(axis=0))
