@@ -641,3 +641,22 @@ def test_segments_that_come_back_are_not_solved_again_while_their_results_fit(mo
     before = len(solves)
     choose.choose(problem, store, every, solved)
     assert sum(solves[before:]) >= 3, "solved again"
+
+
+def test_the_store_counts_a_reason_over_every_point_in_chunks():
+    """``CandidateStore.count`` (the report's marked candidates) compares ``COUNT_POINTS`` points at
+    a time; the count is that of the whole store, also for a last chunk shorter than the others."""
+    from postproc.optimise import evaluate, store
+    from postproc.optimise.problem import Timings, build_problem
+
+    problem = build_problem(wavy_path(n=90), make_cell())
+    st = evaluate.evaluate(problem, Timings())
+    assert problem.n % store.COUNT_POINTS != 0
+    reason = np.zeros((8, problem.M), dtype=np.uint8)
+    reason[[0, 3], :: 7] = Reason.COLLISION
+    for j in (0, 63, 64, 89):
+        st.forbid(j, reason)
+    whole = int(np.count_nonzero(st.reason == Reason.COLLISION))
+    assert whole > 0
+    assert st.count(Reason.COLLISION) == whole
+    assert st.count(Reason.FEASIBLE) == int(np.count_nonzero(st.reason == Reason.FEASIBLE))

@@ -46,6 +46,7 @@ WHOLE_STORE_BYTES = 8 << 30
 #: Bytes of evaluated windows a ``WindowedStore`` keeps (least recently used dropped first); the
 #: stages that read every segment (``choose``, ``lastpass``) read each window once, uncached.
 WINDOW_CACHE_BYTES = 64 << 20
+COUNT_POINTS = 64  # points per comparison of ``CandidateStore.count`` (8 × 64 × M bytes)
 #: Bytes per (CL point, γ value) outside the windows of a windowed run: the reachable γ of the
 #: final paths and of every solved (segment, branch), one bit each (measured: ``bench_optimise.py
 #: --scale 100000,200000 --budget-gib 2``, see docs/method.md §5.5).
@@ -308,8 +309,12 @@ class CandidateStore:
         return self.reason[:, points]
 
     def count(self, code: int) -> int:
-        """How many candidates (point, γ, branch) have reason ``code``."""
-        return int(np.count_nonzero(self.reason == code))
+        """How many candidates (point, γ, branch) have reason ``code`` (``COUNT_POINTS`` points at a
+        time: the comparison's array stays in the cache)."""
+        return sum(
+            int(np.count_nonzero(self.reason[:, lo : lo + COUNT_POINTS] == code))
+            for lo in range(0, self.n, COUNT_POINTS)
+        )
 
     def feasible(self, b: int, lo: int, hi: int) -> NDArray[np.bool_]:
         return self.reason[b, lo:hi] == Reason.FEASIBLE
