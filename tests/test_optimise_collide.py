@@ -423,3 +423,31 @@ def test_the_plan_and_its_collision_figures_do_not_depend_on_the_thread_count(fr
         k: v for k, v in two.collision.items() if k not in drop
     }
     assert one.motion["violations"] == two.motion["violations"] == 0
+
+
+def test_the_marking_names_every_point_it_marked_at_so_that_their_segments_go_stale(free):
+    """``mark`` returns the CL points it wrote marks at: those of the choices, of the walk along the
+    path (which may lie in a segment without a choice) and the point a colliding move leaves (the
+    last of the segment before, at a reconfiguration point); the rounds drop the results of the
+    segments holding them, so none of them keeps an optimum through a marked candidate."""
+    from postproc.optimise import collide
+
+    plan0, mid, cell, problem, store, model = _bracket_case(free)
+    b = int(K.branch_index(cell.robot, plan0.q[mid : mid + 1])[0])
+    grid = np.asarray(problem.grid)
+    g = int(np.argmin(np.abs(np.angle(np.exp(1j * (grid - plan0.gamma[mid]))))))
+    before = store.reason.copy()
+    one = np.array([mid], dtype=np.int64)
+    pose = collide.Found(one, np.array([g]), np.array([b]), np.zeros(1, dtype=bool), np.array([-1]),
+                         np.full((1, 6), np.nan))
+    _, marked, _, written = collide.mark(problem, store, model, pose)
+    changed = np.unique(np.nonzero(store.reason != before)[1])
+    assert marked > 0 and mid in changed.tolist()
+    assert len(changed) > 1, "the walk marked points besides the choice's"
+    assert set(changed.tolist()) <= set(written.tolist())
+    move = collide.Found(one + 5, np.array([g]), np.array([b]), np.ones(1, dtype=bool), np.array([g]),
+                         plan0.q[mid + 4 : mid + 5])
+    before = store.reason.copy()
+    _, _, _, written = collide.mark(problem, store, model, move)
+    changed = np.unique(np.nonzero(store.reason != before)[1])
+    assert set(changed.tolist()) <= set(written.tolist()) and {mid + 4, mid + 5} <= set(written.tolist())

@@ -213,14 +213,14 @@ def avoid(problem: Problem, store: CandidateStore, timings: Timings) -> tuple[Av
             n_moves += int(found.move.sum())
             full = rnd + 1 >= FULL_AFTER
             rnd += 1
-            c, k, p = mark(problem, store, model, found, full, seen, edges=rnd > 1)
+            c, k, p, written = mark(problem, store, model, found, full, seen, edges=rnd > 1)
             checked += c
             colliding += k
             pairs.update(p)
             marked_points |= set(found.point.tolist())
             edits = store.mask_edits  # our own mask edits: only the segments they touch go stale
             # segments holding a marked point are solved again; the others keep their results
-            _drop_stale(solved, found.point)
+            _drop_stale(solved, written)
             timings.tick("collide", t0)
         if len(found) or outer == DROP_ROUNDS:
             break
@@ -267,8 +267,10 @@ def recheck(
     t0 = time.perf_counter()
     found = find(model, problem, rows, path)
     if len(found):
-        mark(problem, store, model, found, seen={int(j): 1 for j in found.point[found.move]}, edges=True)
-        _drop_stale(solved, found.point)
+        _, _, _, written = mark(
+            problem, store, model, found, seen={int(j): 1 for j in found.point[found.move]}, edges=True
+        )
+        _drop_stale(solved, written)
     timings.tick("collide", t0)
     return bool(len(found))
 
@@ -474,7 +476,7 @@ def mark(
     seen: dict[int, int] | None = None,
     depth: int = 0,
     edges: bool = False,
-) -> tuple[int, int, Counter[tuple[str, str]]]:
+) -> tuple[int, int, Counter[tuple[str, str]], I64]:
     """Check around every colliding choice of ``found`` and mark what collides ``Reason.COLLISION``
     in ``store``: on the choice's branch and its wrist twin, γ outwards from the choice
     (``WINDOW`` values a step, further on a side while its edge collides; ``FILL``); ``full``: every
@@ -484,12 +486,14 @@ def mark(
     values just outside each marked interval where they collide (``_edges``; the later rounds).
     Then (``depth < PREDICT``) the next choices at those points (``_next_choices``) that collide are
     marked the same way.
-    -> ``(candidates checked, candidates marked, marked per (robot part, object))``."""
+    -> ``(candidates checked, candidates marked, marked per (robot part, object), the CL points
+    marked at (sorted): the segments holding them go stale)``."""
     M = problem.M
     times: dict[int, int] = {} if seen is None else seen
     st = store
     checked = colliding = 0
     pairs: Counter[tuple[str, str]] = Counter()
+    written: list[I64] = []  # the points of the marks
     # a collision along a move between clear poses: both its poses are forbidden, on the branch and
     # its wrist twin (a transition's mask bit would not do: the wind-up seams of ``turns`` recompute
     # a segment's masks); a move found again in a later round forbids a wider band of γ around
@@ -503,11 +507,12 @@ def mark(
             reason = np.zeros((8, M), dtype=np.uint8)
             reason[[b, b ^ 1], (gg + np.arange(-w, w + 1)[:, None]) % M] = Reason.COLLISION
             st.forbid(jj, reason)
+            written.append(np.array([jj], dtype=np.int64))
             colliding += 2 * (2 * w + 1)
     pose = ~found.move
     pts, gam, br = found.point[pose], found.gamma[pose], found.branch[pose]
     if pts.size == 0:
-        return checked, colliding, pairs
+        return checked, colliding, pairs, _points(written)
     if depth == 0:  # (not from the predicted choices: their points' own choices are marked)
         w_pts, w_gam, w_br = _walk(problem, store, model, pts, gam, br)
         pts, gam, br = np.r_[pts, w_pts], np.r_[gam, w_gam], np.r_[br, w_br]
@@ -525,8 +530,8 @@ def mark(
         branches[:] = True
         every = np.broadcast_to(np.arange(M), (pts.size, M))
         hit, c = _check_rows(problem, store, model, pts, every, branches, pairs, cells, skip=(br, gam))
-        _forbid_cells(st, M, *(np.concatenate(x) for x in zip(*cells, strict=True)))
-        return checked + c, colliding + int(hit.sum()), pairs
+        written.append(_forbid_cells(st, M, *(np.concatenate(x) for x in zip(*cells, strict=True))))
+        return checked + c, colliding + int(hit.sum()), pairs, _points(written)
     idx = np.arange(pts.size)
     branches[br, idx] = True
     branches[br ^ 1, idx] = True
@@ -553,21 +558,22 @@ def mark(
         right[go_r] += span
         rows = np.concatenate([go_l, go_r])
         rel = np.concatenate(new_rel).reshape(-1, span)
-    _forbid_cells(st, M, *(np.concatenate(x) for x in zip(*cells, strict=True)))
+    written.append(_forbid_cells(st, M, *(np.concatenate(x) for x in zip(*cells, strict=True))))
     if edges and depth == 0:
         e_pts, e_gam, e_br = _edges(problem, store, model, pts, gam, br)
         if e_pts.size:
             e_cells = _with_twins(model, e_pts, e_br, e_gam)
-            _forbid_cells(st, M, *(np.concatenate(x) for x in zip(*e_cells, strict=True)))
+            written.append(_forbid_cells(st, M, *(np.concatenate(x) for x in zip(*e_cells, strict=True))))
             colliding += e_pts.size * len(e_cells)
     if depth < PREDICT:
         nxt = _next_choices(problem, store, model, pts, br)
         if len(nxt):
-            c, k, p = mark(problem, store, model, nxt, seen=times, depth=depth + 1)
+            c, k, p, w = mark(problem, store, model, nxt, seen=times, depth=depth + 1)
             checked += c  # the predicted poses themselves are checked as the plan's are: not counted
             colliding += k
             pairs.update(p)
-    return checked, colliding, pairs
+            written.append(w)
+    return checked, colliding, pairs, _points(written)
 
 
 def _poses(problem: Problem, pts: I64, g: I64, br: I64) -> F64:
@@ -772,17 +778,21 @@ def _arm_ik(problem: Problem, E: F64, asked: NDArray[np.bool_]) -> F64:
     return q
 
 
-def _forbid_cells(store: CandidateStore, M: int, point: I64, branch: I64, gamma: I64) -> None:
+def _forbid_cells(store: CandidateStore, M: int, point: I64, branch: I64, gamma: I64) -> I64:
     """Mark the candidates ``(point, branch, γ grid index) (K,)`` ``Reason.COLLISION`` (where they
-    are feasible: ``forbid``), ``POINT_CHUNK`` points per ``forbid_points``."""
-    if point.size == 0:
-        return
+    are feasible: ``forbid``), ``POINT_CHUNK`` points per ``forbid_points`` -> the distinct points."""
     uniq, inv = np.unique(point, return_inverse=True)
     for lo in range(0, uniq.size, POINT_CHUNK):  # (8, 256, M) bytes at a time
         sel = np.flatnonzero((inv >= lo) & (inv < lo + POINT_CHUNK))
         r = np.zeros((8, min(POINT_CHUNK, uniq.size - lo), M), dtype=np.uint8)
         r[branch[sel], inv[sel] - lo, gamma[sel] % M] = Reason.COLLISION
         store.forbid_points(uniq[lo : lo + POINT_CHUNK], r)
+    return uniq.astype(np.int64)
+
+
+def _points(parts: list[I64]) -> I64:
+    """The distinct CL points of ``parts``, sorted."""
+    return np.unique(np.concatenate(parts)) if parts else np.zeros(0, dtype=np.int64)
 
 
 def _name(names: tuple[str, ...], k: int) -> str:
