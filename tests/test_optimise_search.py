@@ -426,19 +426,12 @@ def test_thread_count_does_not_change_the_plan(monkeypatch):
 def test_the_programme_in_small_batches_gives_the_same_plan(monkeypatch):
     """``choose`` solves the segments in batches of bounded memory; the batch a segment is
     solved in must not change its optimum (each segment alone here, against all at once)."""
-    from postproc.optimise import choose, dp
+    from postproc.optimise import choose
 
     tp = wavy_path(n=90, rapid_every=30)
     whole = optimise(tp, make_cell())
     monkeypatch.setattr(choose, "SOLVE_CELLS", 1)
-    sizes: list[int] = []
-    solve_kept = dp.solve_kept
-
-    def counted(data, *args, **kwargs):
-        sizes.append(len(data))
-        return solve_kept(data, *args, **kwargs)
-
-    monkeypatch.setattr(dp, "solve_kept", counted)
+    sizes = _counted_solves(monkeypatch)
     alone = optimise(tp, make_cell())
     assert sizes and max(sizes) == 1
     np.testing.assert_array_equal(whole.gamma, alone.gamma)
@@ -611,7 +604,7 @@ def test_segments_that_come_back_are_not_solved_again_while_their_results_fit(mo
     collision rounds end on segments merged through small reorientations, and the safe-motion
     stage starts again from every reconfiguration point. A segment that comes back is not solved
     again, with the same choice; beyond the budget it is."""
-    from postproc.optimise import choose, dp, evaluate
+    from postproc.optimise import choose, evaluate
     from postproc.optimise.problem import Timings, build_problem
 
     problem = build_problem(wavy_path(n=90, rapid_every=30), make_cell())
@@ -619,14 +612,7 @@ def test_segments_that_come_back_are_not_solved_again_while_their_results_fit(mo
     every = problem.segments(sorted(problem.candidates.tolist()))
     merged = problem.segments([])
     assert len(every) == 3 and merged == [(0, 90)]
-    solves: list[int] = []
-    solve_kept = dp.solve_kept
-
-    def counted(data, *args, **kwargs):
-        solves.append(len(data))
-        return solve_kept(data, *args, **kwargs)
-
-    monkeypatch.setattr(dp, "solve_kept", counted)
+    solves = _counted_solves(monkeypatch)
     solved: choose.Solved = {}
     first = choose.choose(problem, store, every, solved)
     choose.choose(problem, store, merged, solved)
@@ -660,3 +646,18 @@ def test_the_store_counts_a_reason_over_every_point_in_chunks():
     assert whole > 0
     assert st.count(Reason.COLLISION) == whole
     assert st.count(Reason.FEASIBLE) == int(np.count_nonzero(st.reason == Reason.FEASIBLE))
+
+
+def _counted_solves(monkeypatch):
+    """The programmes ``dp.solve_kept`` is given, one item per call (its batch's size)."""
+    from postproc.optimise import dp
+
+    sizes: list[int] = []
+    solve_kept = dp.solve_kept
+
+    def counted(data, *args, **kwargs):
+        sizes.append(len(data))
+        return solve_kept(data, *args, **kwargs)
+
+    monkeypatch.setattr(dp, "solve_kept", counted)
+    return sizes
