@@ -661,3 +661,35 @@ def _counted_solves(monkeypatch):
 
     monkeypatch.setattr(dp, "solve_kept", counted)
     return sizes
+
+
+def test_a_windowed_store_counts_the_marks_reading_only_the_blocks_a_mark_touched(monkeypatch):
+    """The report's count of the collision marks (``count_marked``, a reason only ``forbid``
+    writes) from a store kept in windows reads the blocks of the marked points alone, not the
+    whole path again, and gives the whole store's count."""
+    import dataclasses
+
+    from postproc.optimise import evaluate
+    from postproc.optimise.problem import Timings, build_problem
+
+    problem = dataclasses.replace(build_problem(wavy_path(n=90), make_cell()), block=10)
+    whole = evaluate.evaluate(problem, Timings())
+    windowed = evaluate.WindowedStore(problem, cache_bytes=1)
+    reason = np.zeros((8, problem.M), dtype=np.uint8)
+    reason[[0, 1, 4], ::5] = Reason.COLLISION
+    for j in (3, 7, 55):
+        whole.forbid(j, reason)
+        windowed.forbid(j, reason)
+    read: list[tuple[int, int]] = []
+    evaluate_block = evaluate.evaluate_block
+
+    def counted(p, lo, hi, *args, **kwargs):
+        read.append((lo, hi))
+        return evaluate_block(p, lo, hi, *args, **kwargs)
+
+    monkeypatch.setattr(evaluate, "evaluate_block", counted)
+    want = whole.count(Reason.COLLISION)
+    assert want > 0
+    assert windowed.count_marked(Reason.COLLISION) == want
+    assert sorted({lo for lo, _ in read}) == [0, 50], "the blocks of points 3, 7 and 55 only"
+    assert whole.count_marked(Reason.COLLISION) == want

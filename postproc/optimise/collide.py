@@ -240,7 +240,7 @@ def avoid(problem: Problem, store: CandidateStore, timings: Timings) -> tuple[Av
         enabled=True,
         rounds=rounds,
         checked=checked,
-        colliding=store.count(Reason.COLLISION),
+        colliding=store.count_marked(Reason.COLLISION),
         points=len(marked_points),
         moves=n_moves,
         pairs=dict(pairs),

@@ -279,6 +279,15 @@ class WindowedStore(CandidateStore):
         ranges = [(lo, min(self.n, lo + step)) for lo in range(0, self.n, step)]
         return sum(int(np.count_nonzero(self.reasons(lo, hi) == code)) for lo, hi in ranges)
 
+    def count_marked(self, code: int) -> int:
+        """``count`` of a code only ``forbid`` writes: the blocks of points without a recorded
+        forbid are not read (a whole path's evaluation less for the collision report)."""
+        step = self._problem.block
+        with self._lock:
+            starts = sorted({j - j % step for j, _ in self._forbids})
+        ranges = [(lo, min(self.n, lo + step)) for lo in starts]
+        return sum(int(np.count_nonzero(self.reasons(lo, hi) == code)) for lo, hi in ranges)
+
     def feasible(self, b: int, lo: int, hi: int) -> NDArray[np.bool_]:
         wlo, w = self.window(lo, hi)
         return w.feasible(b, lo - wlo, hi - wlo)

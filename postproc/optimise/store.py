@@ -316,6 +316,11 @@ class CandidateStore:
             for lo in range(0, self.n, COUNT_POINTS)
         )
 
+    def count_marked(self, code: int) -> int:
+        """``count`` of a reason that only ``forbid`` writes, never the evaluation (the marks of
+        ``Reason.COLLISION``): a ``WindowedStore`` reads only the points a forbid touched."""
+        return self.count(code)
+
     def feasible(self, b: int, lo: int, hi: int) -> NDArray[np.bool_]:
         return self.reason[b, lo:hi] == Reason.FEASIBLE
 
