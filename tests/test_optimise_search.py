@@ -603,7 +603,8 @@ def test_segments_that_come_back_are_not_solved_again_while_their_results_fit(mo
     """``choose`` keeps the results of the segments a call does not solve (``AWAY_BYTES``): the
     collision rounds end on segments merged through small reorientations, and the safe-motion
     stage starts again from every reconfiguration point. A segment that comes back is not solved
-    again, with the same choice; beyond the budget it is."""
+    again, with the same choice; beyond the budget it is, and in a windowed run (whose memory
+    estimate holds the current segments' results only)."""
     from postproc.optimise import choose, evaluate
     from postproc.optimise.problem import Timings, build_problem
 
@@ -622,11 +623,13 @@ def test_segments_that_come_back_are_not_solved_again_while_their_results_fit(mo
     np.testing.assert_array_equal(first.branch, again.branch)
     for key, path in first.paths.items():
         np.testing.assert_array_equal(path, again.paths[key])
-    monkeypatch.setattr(choose, "AWAY_BYTES", 0)
-    choose.choose(problem, store, merged, solved)  # the three segments' results dropped
-    before = len(solves)
-    choose.choose(problem, store, every, solved)
-    assert sum(solves[before:]) >= 3, "solved again"
+    for over_budget in (dataclasses.replace(problem, windowed=True), problem):  # a windowed run keeps none
+        if over_budget is problem:
+            monkeypatch.setattr(choose, "AWAY_BYTES", 0)
+        choose.choose(over_budget, store, merged, solved)  # the three segments' results dropped
+        before = len(solves)
+        choose.choose(over_budget, store, every, solved)
+        assert sum(solves[before:]) >= 3, "solved again"
 
 
 def test_the_store_counts_a_reason_over_every_point_in_chunks():

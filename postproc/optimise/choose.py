@@ -42,7 +42,7 @@ SOLVE_CELLS = 1 << 23
 #: (its 40 segments of 501 points, one programme each at M = 360: 274 kB each)
 KEEP_BYTES = 64 << 20
 #: bytes of the results of segments that a ``choose`` call does not solve, kept for a later call
-#: that solves them again (the 20k-point bench: about 1 MiB)
+#: that solves them again (the 20k-point bench: about 1 MiB; none in a windowed run)
 AWAY_BYTES = 64 << 20
 
 
@@ -188,10 +188,11 @@ def choose(
     # they may come back (``collide.avoid`` ends on the segments its rounds merged, and the
     # safe-motion stage starts again from every reconfiguration point); beyond it they are
     # dropped, so that the packed reach kept does not grow with the rounds, and their summaries
-    # with them (a segment that comes back with its result is not read again: its summary stays)
+    # with them (a segment that comes back with its result is not read again: its summary stays).
+    # A windowed run keeps none: its memory estimate holds the current segments' results only
     current = set(segs)
     away = [key for key in memo if (key[0], key[1]) not in current]
-    if _result_bytes(memo[key] for key in away) > AWAY_BYTES:
+    if _result_bytes(memo[key] for key in away) > (0 if problem.windowed else AWAY_BYTES):
         for key in away:
             del memo[key]
         if summaries is not None:
