@@ -670,8 +670,6 @@ def test_a_windowed_store_counts_the_marks_reading_only_the_blocks_a_mark_touche
     """The report's count of the collision marks (``count_marked``, a reason only ``forbid``
     writes) from a store kept in windows reads the blocks of the marked points alone, not the
     whole path again, and gives the whole store's count."""
-    import dataclasses
-
     from postproc.optimise import evaluate
     from postproc.optimise.problem import Timings, build_problem
 
