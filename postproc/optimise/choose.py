@@ -187,12 +187,11 @@ def choose(
     # results of segments that are not among these are kept while they fit in ``AWAY_BYTES``:
     # they may come back (``collide.avoid`` ends on the segments its rounds merged, and the
     # safe-motion stage starts again from every reconfiguration point); beyond it they are
-    # dropped, so that the packed reach kept does not grow with the rounds, and their summaries
-    # with them (a segment that comes back with its result is not read again: its summary stays).
-    # A windowed run keeps none: its memory estimate holds the current segments' results only
+    # dropped, so that the packed reach kept does not grow with the rounds. A windowed run keeps
+    # none (nor their summaries): its memory estimate holds the current segments' results only
     current = set(segs)
     away = [key for key in memo if (key[0], key[1]) not in current]
-    if _result_bytes(memo[key] for key in away) > (0 if problem.windowed else AWAY_BYTES):
+    if problem.windowed or _result_bytes(memo[key] for key in away) > AWAY_BYTES:
         for key in away:
             del memo[key]
         if summaries is not None:
