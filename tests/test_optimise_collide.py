@@ -16,6 +16,7 @@ from postproc.collision.query import check_joints
 from postproc.collision.setup import CollisionSetup, Obstacle, ToolBody
 from postproc.collision.sweep import check_joint_moves
 from postproc.errors import UnreachableError
+from postproc.optimise import marking
 from postproc.optimise.plan import Reason
 from postproc.optimise.search import optimise
 from postproc.robot import kinematics as K
@@ -201,16 +202,15 @@ def test_the_next_choice_checked_is_the_stiffest_gamma_left_and_returned_only_wh
     # after marking the intervals around a plan's colliding choices, ``mark`` checks the γ the next
     # programme would most likely take there (the branch's stiffest γ left) as ``find`` checks a
     # plan's pose; with a box the clearances are exact, so "collides" is clearance <= ROOM exactly
-    from postproc.optimise import collide
 
     plan0, mid, cell, problem, store, model = _bracket_case(free)
     pts = np.arange(len(plan0), dtype=np.int64)
     br = K.branch_index(cell.robot, plan0.q).astype(np.int64)
-    nxt = collide._next_choices(problem, store, model, pts, br)
+    nxt = marking._next_choices(problem, store, model, pts, br)
     best = np.array([np.nanargmax(store.kappa(b, j, j + 1)[0]) for j, b in zip(pts, br, strict=True)])
     q = np.array([problem.ik(j, j + 1)[0][b, :, 0, g] for j, b, g in zip(pts, br, best, strict=True)])
     clear = check_joints(model, q, exact_below=0.05).clearance
-    hit = clear <= collide.ROOM + 1e-6
+    hit = clear <= marking.ROOM + 1e-6
     assert 0 < hit.sum() < pts.size  # near the box only
     np.testing.assert_array_equal(nxt.point, pts[hit])
     np.testing.assert_array_equal(nxt.gamma, best[hit])
@@ -219,12 +219,10 @@ def test_the_next_choice_checked_is_the_stiffest_gamma_left_and_returned_only_wh
 
 
 def test_checking_the_next_choices_keeps_the_plan_and_never_adds_a_round(free, monkeypatch):
-    from postproc.optimise import collide
-
     cell0, plan0 = free
     cell = _with(make_cell(), _bracket_box(cell0, plan0.q[len(plan0) // 2]))
     ahead = optimise(long_path(), cell)
-    monkeypatch.setattr(collide, "PREDICT", 0)
+    monkeypatch.setattr(marking, "PREDICT", 0)
     plain = optimise(long_path(), cell)
     for field in ("gamma", "q", "kappa"):
         np.testing.assert_array_equal(getattr(ahead, field), getattr(plain, field))
@@ -234,7 +232,6 @@ def test_checking_the_next_choices_keeps_the_plan_and_never_adds_a_round(free, m
 def test_the_whole_store_reads_and_marks_as_point_by_point():
     """``CandidateStore.kappa_at`` and ``forbid_points`` (one gather / scatter, what the marking
     uses) give what ``kappa`` and ``forbid`` give point by point."""
-    from postproc.optimise import collide
     from postproc.optimise.store import CandidateStore
 
     rng = np.random.default_rng(7)
@@ -249,10 +246,10 @@ def test_the_whole_store_reads_and_marks_as_point_by_point():
     assert got.dtype == np.float32 and np.isnan(got).any() and np.isfinite(got).any()
     np.testing.assert_array_equal(got, want)
     # marks on more points than one chunk, several per point, some on infeasible candidates
-    K = 3 * collide.POINT_CHUNK
+    K = 3 * marking.POINT_CHUNK
     point, branch, gamma = rng.integers(0, n, K), rng.integers(0, 8, K), rng.integers(0, 2 * M, K)
     before = st.reason.copy()
-    collide._forbid_cells(st, M, point, branch, gamma)
+    marking._forbid_cells(st, M, point, branch, gamma)
     ref = CandidateStore(n, M, np.uint8, True)
     ref.reason[:] = before
     for j in np.unique(point).tolist():
@@ -268,7 +265,6 @@ def test_the_walk_along_the_path_returns_the_next_points_at_that_gamma_while_the
     # from a colliding choice, ``mark`` checks the same γ and branch at the CL points after and
     # before it, as ``find`` checks a plan's pose (a box: exact clearances), one point further while
     # it collides, and marks those too: what the next rounds would otherwise find one at a time
-    from postproc.optimise import collide
 
     plan0, mid, cell, problem, store, model = _bracket_case(free)
     b = int(K.branch_index(cell.robot, plan0.q[mid : mid + 1])[0])
@@ -279,18 +275,18 @@ def test_the_walk_along_the_path_returns_the_next_points_at_that_gamma_while_the
         if not store.feasible(b, j, j + 1)[0][g]:
             return False
         qj = problem.ik(j, j + 1)[0][b, :, 0, g]
-        return bool(check_joints(model, qj[None], exact_below=0.05).clearance[0] <= collide.ROOM + 1e-6)
+        return bool(check_joints(model, qj[None], exact_below=0.05).clearance[0] <= marking.ROOM + 1e-6)
 
     assert collides(mid)
     want = []
     for step in (1, -1):
         j = mid + step
-        while abs(j - mid) <= collide.WALK and 0 <= j < len(plan0) and collides(j):
+        while abs(j - mid) <= marking.WALK and 0 <= j < len(plan0) and collides(j):
             want.append(j)
             j += step
     assert want, "the box reaches the next points at that γ"
     one = np.array([mid], dtype=np.int64)
-    pts, gam, br = collide._walk(problem, store, model, one, np.array([g]), np.array([b]))
+    pts, gam, br = marking._walk(problem, store, model, one, np.array([g]), np.array([b]))
     assert sorted(pts.tolist()) == sorted(want)
     assert set(gam.tolist()) == {g} and set(br.tolist()) == {b}
 
@@ -300,37 +296,36 @@ def test_the_edges_of_a_marked_interval_are_checked_as_the_plan_is_and_returned_
     # proved the edge of a colliding interval clear and the pose check cannot, the next round would
     # find it there; ``_edges`` checks the first feasible γ beyond each side of the marked run, and
     # further out while it collides (here the run is marked by hand: γ ± 3 around the choice)
-    from postproc.optimise import collide
 
     plan0, mid, cell, problem, store, model = _bracket_case(free)
     M = problem.M
     b = int(K.branch_index(cell.robot, plan0.q[mid : mid + 1])[0])
     grid = np.asarray(problem.grid)
     g = int(np.argmin(np.abs(np.angle(np.exp(1j * (grid - plan0.gamma[mid]))))))
-    collide._forbid_cells(store, M, np.full(7, mid), np.full(7, b), g + np.arange(-3, 4))
+    marking._forbid_cells(store, M, np.full(7, mid), np.full(7, b), g + np.arange(-3, 4))
 
     def collides(gg: int) -> bool:
         qj = problem.ik(mid, mid + 1)[0][b, :, 0, gg % M]
-        return bool(check_joints(model, qj[None], exact_below=0.05).clearance[0] <= collide.ROOM + 1e-6)
+        return bool(check_joints(model, qj[None], exact_below=0.05).clearance[0] <= marking.ROOM + 1e-6)
 
     want = []
     for side in (1, -1):
         gg = g + side * 4
         while not store.feasible(b, mid, mid + 1)[0][gg % M]:
             gg += side
-        for _ in range(collide.EDGE):
+        for _ in range(marking.EDGE):
             if not (store.feasible(b, mid, mid + 1)[0][gg % M] and collides(gg)):
                 break
             want.append(gg % M)
             gg += side
     assert want, "the box reaches beyond γ ± 3"
-    pts, gam, br = collide._edges(problem, store, model, np.array([mid]), np.array([g]), np.array([b]))
+    pts, gam, br = marking._edges(problem, store, model, np.array([mid]), np.array([g]), np.array([b]))
     assert set(pts.tolist()) == {mid} and set(br.tolist()) == {b}
     assert sorted(gam.tolist()) == sorted(want)
 
 
 def test_the_marking_solves_the_ik_of_the_asked_arm_alone_with_the_same_values(free):
-    from postproc.optimise import collide, kernel
+    from postproc.optimise import kernel
     from postproc.optimise.problem import build_problem
 
     cell0, plan0 = free
@@ -345,7 +340,7 @@ def test_the_marking_solves_the_ik_of_the_asked_arm_alone_with_the_same_values(f
     asked[b, np.arange(pts.size)] = True
     asked[b ^ 1, np.arange(pts.size)] = True  # a branch and its wrist twin: one arm
     asked[:, :5] = True  # and some rows asking every branch
-    got = collide._arm_ik(problem, E, asked)
+    got = marking._arm_ik(problem, E, asked)
     want, _ = kernel.ik_block(problem.kp, E)
     sel = np.broadcast_to(asked[:, None, :, None], want.shape)
     np.testing.assert_array_equal(got[sel], want[sel])
@@ -430,7 +425,6 @@ def test_the_marking_names_every_point_it_marked_at_so_that_their_segments_go_st
     path (which may lie in a segment without a choice) and the point a colliding move leaves (the
     last of the segment before, at a reconfiguration point); the rounds drop the results of the
     segments holding them, so none of them keeps an optimum through a marked candidate."""
-    from postproc.optimise import collide
 
     plan0, mid, cell, problem, store, model = _bracket_case(free)
     b = int(K.branch_index(cell.robot, plan0.q[mid : mid + 1])[0])
@@ -438,16 +432,16 @@ def test_the_marking_names_every_point_it_marked_at_so_that_their_segments_go_st
     g = int(np.argmin(np.abs(np.angle(np.exp(1j * (grid - plan0.gamma[mid]))))))
     before = store.reason.copy()
     one = np.array([mid], dtype=np.int64)
-    pose = collide.Found(one, np.array([g]), np.array([b]), np.zeros(1, dtype=bool), np.array([-1]),
+    pose = marking.Found(one, np.array([g]), np.array([b]), np.zeros(1, dtype=bool), np.array([-1]),
                          np.full((1, 6), np.nan))
-    _, marked, _, written = collide.mark(problem, store, model, pose)
+    _, marked, _, written = marking.mark(problem, store, model, pose)
     changed = np.unique(np.nonzero(store.reason != before)[1])
     assert marked > 0 and mid in changed.tolist()
     assert len(changed) > 1, "the walk marked points besides the choice's"
     assert set(changed.tolist()) <= set(written.tolist())
-    move = collide.Found(one + 5, np.array([g]), np.array([b]), np.ones(1, dtype=bool), np.array([g]),
+    move = marking.Found(one + 5, np.array([g]), np.array([b]), np.ones(1, dtype=bool), np.array([g]),
                          plan0.q[mid + 4 : mid + 5])
     before = store.reason.copy()
-    _, _, _, written = collide.mark(problem, store, model, move)
+    _, _, _, written = marking.mark(problem, store, model, move)
     changed = np.unique(np.nonzero(store.reason != before)[1])
     assert set(changed.tolist()) <= set(written.tolist()) and {mid + 4, mid + 5} <= set(written.tolist())
