@@ -100,7 +100,6 @@ class Found:
         return int(self.point.size)
 
 
-
 def pose_clearance(model: CollisionModel, q: F64) -> F64:
     """``(n,)`` the clearance of the poses ``q (n, 6)`` over every capsule, resolved below
     ``POSE_EXACT`` (+inf for a row that is not finite): through ``sweep.pose_table``, whose tables the
@@ -111,7 +110,6 @@ def pose_clearance(model: CollisionModel, q: F64) -> F64:
         C, _ = pose_table(model, q[ok], POSE_EXACT)
         out[ok] = C.min(axis=1) if C.shape[1] else np.inf
     return out
-
 
 
 def mark(
