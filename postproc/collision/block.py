@@ -25,6 +25,7 @@ from postproc.collision.query import (
     group_clearance,
     spread,
 )
+from postproc.robot.kinematics import wrap
 
 Array = NDArray[np.float64]
 STRIDE = 8  # check_block evaluates every STRIDE-th γ in full and bounds the others from them
@@ -165,8 +166,7 @@ def _coherent(
         r_, n_ = p[ok], nb[ok]
         if along and turn is not None:
             rho, gam = turn
-            dg = gam[gi[r_], mi[r_]] - gam[gi[n_], mi[n_]]
-            turned = np.abs(np.remainder(dg + np.pi, 2 * np.pi) - np.pi)  # |Δγ| in [0, π]
+            turned = np.abs(wrap(gam[gi[r_], mi[r_]] - gam[gi[n_], mi[n_]]))  # |Δγ| in [0, π]
             d = (2.0 * np.sin(0.5 * turned))[:, None] * rho[None, :] + CHORD_SLACK
         else:
             place(r_)
