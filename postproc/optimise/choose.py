@@ -75,22 +75,20 @@ def _is_stale(res: Result | None) -> bool:
 
 
 def _result_bytes(results: Iterable[Result]) -> int:
-    """Bytes held by ``results`` (their paths, packed reach and forward states; an array that
-    twins share counted once)."""
-    seen: dict[int, int] = {}
-    for res in results:
-        for x in (res[1], res[2], None if res[3] is None else res[3][0]):
-            if x is not None:
-                seen[id(x)] = int(x.nbytes)
-    return sum(seen.values())
+    """Bytes held by ``results`` (their paths, packed reach and forward states)."""
+    held = (x for res in results for x in (res[1], res[2], None if res[3] is None else res[3][0]))
+    return _distinct_bytes(held)
 
 
 def _kept_bytes(solved: Solved) -> int:
-    """Bytes of the forward states kept in ``solved`` (a twin's shared one counted once)."""
-    seen: dict[int, int] = {}
-    for res in solved.values():
-        if res[3] is not None:
-            seen[id(res[3][0])] = res[3][0].nbytes
+    """Bytes of the forward states kept in ``solved``."""
+    return _distinct_bytes(res[3][0] for res in solved.values() if res[3] is not None)
+
+
+def _distinct_bytes(held: Iterable[np.ndarray | dp.Forward | None]) -> int:
+    """The ``nbytes`` of the distinct objects of ``held`` (None: nothing; an array or state that
+    wrist twins share counted once)."""
+    seen = {id(x): int(x.nbytes) for x in held if x is not None}
     return sum(seen.values())
 
 
