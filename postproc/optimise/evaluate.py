@@ -13,6 +13,7 @@ from __future__ import annotations
 import threading
 import time
 from collections import OrderedDict
+from collections.abc import Iterable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -275,9 +276,7 @@ class WindowedStore(CandidateStore):
         return np.stack([self.reasons(j, j + 1)[:, 0] for j in points.tolist()], axis=1)
 
     def count(self, code: int) -> int:
-        step = self._problem.block
-        ranges = [(lo, min(self.n, lo + step)) for lo in range(0, self.n, step)]
-        return sum(int(np.count_nonzero(self.reasons(lo, hi) == code)) for lo, hi in ranges)
+        return self._count_in(code, range(0, self.n, self._problem.block))
 
     def count_marked(self, code: int) -> int:
         """``count`` of a code only ``forbid`` writes: the blocks of points without a recorded
@@ -285,8 +284,12 @@ class WindowedStore(CandidateStore):
         step = self._problem.block
         with self._lock:
             starts = sorted({j - j % step for j, _ in self._forbids})
-        ranges = [(lo, min(self.n, lo + step)) for lo in starts]
-        return sum(int(np.count_nonzero(self.reasons(lo, hi) == code)) for lo, hi in ranges)
+        return self._count_in(code, starts)
+
+    def _count_in(self, code: int, starts: Iterable[int]) -> int:
+        """The candidates with reason ``code`` in the blocks starting at ``starts``."""
+        step = self._problem.block
+        return sum(int(np.count_nonzero(self.reasons(lo, min(self.n, lo + step)) == code)) for lo in starts)
 
     def feasible(self, b: int, lo: int, hi: int) -> NDArray[np.bool_]:
         wlo, w = self.window(lo, hi)
