@@ -429,13 +429,13 @@ def _objects(model: CollisionModel, plan: Plan) -> list[dict[str, Any]]:
     # the plan's poses were resolved capsule by capsule in the rounds (their tables are kept): their
     # smallest clearance to any object spares the screening of the poses beyond ``SCREEN``
     hint = pose_clearance(model, q)
-    for res in clearance_by_obstacle(model, q, exact_below=EXACT_BELOW, screen=SCREEN, hint=hint):
+    per_object = clearance_by_obstacle(model, q, exact_below=EXACT_BELOW, screen=SCREEN, hint=hint)
+    for res, name in zip(per_object, model.env.names, strict=True):
         j = int(np.argmin(res.clearance)) if res.clearance.size else -1
         c = float(res.clearance[j]) if j >= 0 else float("inf")
-        oi = int(res.obstacle[j]) if j >= 0 else -1
         objects.append(
             {
-                "object": name_at(model.env.names, oi) if oi >= 0 else None,
+                "object": name,
                 "min_clearance_mm": round(c * 1000.0, 1) if np.isfinite(c) else None,
                 "resolved": bool(np.isfinite(c) and c < EXACT_BELOW),
                 "point": j + 1 if j >= 0 else None,
@@ -443,8 +443,6 @@ def _objects(model: CollisionModel, plan: Plan) -> list[dict[str, Any]]:
                 "robot_part": name_at(model.part_names, int(res.part[j])) if j >= 0 else None,
             }
         )
-    for o, name in zip(objects, model.env.names, strict=True):
-        o["object"] = name
     return objects
 
 
